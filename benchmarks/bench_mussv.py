@@ -1,7 +1,7 @@
 """Benchmark: muarc.robust.mussv against dkpy.SsvLmiBisection on the paper's problem.
 
 Generalised plant: muarc.studies.chen2013.generalized_plant.paper_generalized_plant(units="m")
-(SPEC section 4: P maps [w_unc, d, n, u_fb] -> [z_unc, z_e, z_u, y], nominal
+(paper §4.2: P maps [w_unc, d, n, u_fb] -> [z_unc, z_e, z_u, y], nominal
 G = G1 G2 with multiplicative input uncertainty), closed with the printed K of
 eq. 20: N = Fl(P, K).  blk = [[1, 1], [2, 2]] (Delta 1x1 complex, performance
 block 2x2 complex); 221 log-spaced frequencies 0.1 ... 1e5 rad/s.  Both

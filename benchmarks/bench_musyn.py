@@ -1,6 +1,6 @@
 """Benchmark: muarc musyn vs dkpy D-K iteration on the paper's generalised plant.
 
-Problem: SPEC §4 weights, plant in micrometres, 221-point grid 0.1 … 1e5 rad/s,
+Problem: paper §4.2 weights, plant in micrometres, 221-point grid 0.1 … 1e5 rad/s,
 blk = [[1, 1], [2, 2]] (uncertainty block, 2x2 performance block).
 muarc: 4 D-steps (max_iter=5), D order 2.  dkpy: DkIterListOrder, fit orders
 [2, 2, 2, 2] (HinfSynSlicot, SsvLmiBisection, DScaleFitSlicot).
@@ -84,7 +84,7 @@ def main() -> None:
     use_dkpy = "--no-dkpy" not in sys.argv
     rows = []
 
-    # 1. the paper's problem (SPEC section 4): um units, rho = 0.75 (the reproduction's
+    # 1. the paper's problem (paper §4.2): um units, rho = 0.75 (the reproduction's
     #    design point), 221 frequencies; 4 D-steps of order 2 on both sides
     omega = np.logspace(-1, 5, 221)
     blk = [[1, 1], [2, 2]]

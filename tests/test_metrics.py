@@ -1,4 +1,4 @@
-"""Metrics of SPEC section 5."""
+"""Metrics of paper §5."""
 
 from types import SimpleNamespace
 

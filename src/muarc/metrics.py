@@ -1,4 +1,4 @@
-"""Tracking and control-effort metrics (SPEC section 5) and servo-error scanning measures.
+"""Tracking and control-effort metrics (paper §5) and servo-error scanning measures.
 
 Definitions (``e`` = measured tracking error, m; ``u`` = applied input)::
 

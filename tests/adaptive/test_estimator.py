@@ -1,4 +1,4 @@
-"""Projection LS estimator (SPEC section 3, eqs. 11-17)."""
+"""Projection LS estimator (paper §4.1, eqs. 11-17)."""
 
 from dataclasses import replace
 

@@ -1,4 +1,4 @@
-"""Discrete controller runtime, PID, C1/C2 (SPEC sections 4-5)."""
+"""Discrete controller runtime, PID, C1/C2 (paper §§4.2-5)."""
 
 import control as ct
 import numpy as np

@@ -11,7 +11,7 @@ from muarc.ident import MultisineDesignError, crest_factor, line_design, multisi
 
 
 def test_paper_design_has_4999_lines_at_1hz():
-    # SPEC section 2: 1 ... 4999 Hz at fs = 10 kHz (5000 Hz is the Nyquist line)
+    # paper §3: 1 ... 4999 Hz at fs = 10 kHz (5000 Hz is the Nyquist line)
     ms = multisine()
     assert ms.lines.size == 4999
     assert ms.frequencies_hz[0] == 1.0 and ms.frequencies_hz[-1] == 4999.0

@@ -41,7 +41,7 @@ def test_held_input_mapping_is_half_sample_average():
 
 
 def test_twin_parameters_within_5_percent_with_known_force_path(twin, tracking):
-    # SPEC section 2 / issue acceptance: M, B, Af within 5 %
+    # paper §3 / issue acceptance: M, B, Af within 5 %
     dyn = ct.tf([twin.params.lag_pole], [1, twin.params.lag_pole]) * paper.G3()
     est = fit_rigid_body(tracking.u, tracking.y_meas, FS, twin.params.beta, input_dynamics=dyn)
     assert est.M == pytest.approx(paper.TIME_DOMAIN["M"], rel=0.05)

@@ -1,4 +1,4 @@
-"""Two-DOF flexible stage model (SPEC section 1)."""
+"""Two-DOF flexible stage model (paper §2)."""
 
 import math
 
@@ -15,7 +15,7 @@ def _resp(sys, w):
 
 
 def test_closed_form_equals_state_space_when_B1l1_eq_B2l2():
-    # SPEC section 1: under B1 l1 = B2 l2 (and no rotational damping) y/u = G1 G2
+    # paper §2: under B1 l1 = B2 l2 (and no rotational damping) y/u = G1 G2
     p = fl.StageParameters(M=0.6, J=4e-3, l1=0.08, l2=0.12, B1=3.0, B2=2.0, c_alpha=0.0)
     assert p.B1 * p.l1 == pytest.approx(p.B2 * p.l2)
     w = np.logspace(0, 4, 200)

@@ -20,7 +20,7 @@ def twin():
 
 
 def test_small_signal_B_reconciles_the_two_paper_values(twin):
-    # SPEC section 2: B = 12.3 (frequency domain, eq. 7) vs B = 0.23 (time domain).
+    # paper §3: B = 12.3 (frequency domain, eq. 7) vs B = 0.23 (time domain).
     # The arctan Coulomb term has slope Af*beta at v = 0.
     p = twin.params
     assert p.B == paper.TIME_DOMAIN["B"]

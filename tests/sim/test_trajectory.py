@@ -1,4 +1,4 @@
-"""Jerk-limited back-and-forth trajectories (SPEC section 5)."""
+"""Jerk-limited back-and-forth trajectories (paper §5)."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""ARC feedforward from the desired trajectory (SPEC section 3, eq. 9)."""
+"""ARC feedforward from the desired trajectory (paper §4.1, eq. 9)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Periodic multisine excitation (SPEC section 2: lines 1 ... 4999 Hz at fs = 10 kHz).
+"""Periodic multisine excitation (paper §3: lines 1 ... 4999 Hz at fs = 10 kHz).
 
 One period of ``N`` samples at ``fs`` excites DFT bins ``k`` (frequency
 ``k fs / N``) with amplitudes ``A_k`` and phases ``phi_k``::

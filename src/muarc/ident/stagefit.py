@@ -104,7 +104,7 @@ class StageModel:
 
     @property
     def nominal(self) -> ct.TransferFunction:
-        """Nominal model ``G1 G2`` (SPEC section 4)."""
+        """Nominal model ``G1 G2`` (paper §4.2)."""
         return self.G1 * self.G2
 
 

@@ -1,11 +1,11 @@
-"""Time-domain least squares of the rigid-body model (SPEC eq. 1 and eq. 8).
+"""Time-domain least squares of the rigid-body model (paper eqs. 1 and 8).
 
 Model (eq. 1, the paper's arctan friction)::
 
     u = M y'' + B y' + Af Sf(y') - Fdis,   Sf(v) = arctan(beta v)
 
 No acceleration is measured: both sides are filtered by
-``Hf(s) = 1/(tau_f s + 1)^2`` (tau_f = 0.004 s, SPEC section 3), so the
+``Hf(s) = 1/(tau_f s + 1)^2`` (tau_f = 0.004 s, paper §4.1), so the
 regressors are ``s^2 Hf[y]``, ``s Hf[y]``, ``Hf[Sf(v)]`` and ``Hf[1]``, with
 ``Hf[u]`` on the left (the filters are Tustin-discretised at the sampling
 rate and start from rest; the held ``u`` is first mapped to the samples of

@@ -1,4 +1,4 @@
-"""Two-degree-of-freedom model of the stage on elastic bearings (SPEC section 1).
+"""Two-degree-of-freedom model of the stage on elastic bearings (paper §2).
 
 The stage translates (mass-centre position ``yc``) and rotates by a small
 angle ``alpha`` because the ball bearings of the two guideways are elastic.
@@ -6,7 +6,7 @@ Geometry (Fig. 1 of the paper): the motor force ``u`` and the encoder act at
 the left guideway, at distance ``l1`` from the mass centre; the right guideway
 is at distance ``l2`` on the other side; ``l = l1 + l2``.
 
-Equations (SPEC eqs. 2-5, plus an optional rotational bearing damping
+Equations (paper eqs. 2-5, plus an optional rotational bearing damping
 ``c_alpha`` that the paper does not have)::
 
     y  = yc + l1 alpha             (measured, left guideway)
@@ -87,7 +87,7 @@ class StageParameters:
 
     @property
     def K(self) -> float:
-        """Rotational stiffness K = (2/3) kf (b1^3 + b2^3) (N m/rad), SPEC eq. 5."""
+        """Rotational stiffness K = (2/3) kf (b1^3 + b2^3) (N m/rad), paper eq. 5."""
         return 2.0 / 3.0 * self.kf * (self.b1**3 + self.b2**3)
 
     @property
@@ -133,7 +133,7 @@ def state_space(p: StageParameters) -> ct.StateSpace:
 
 
 def resonances(p: StageParameters) -> tuple[float, float]:
-    """Anti-resonance and resonance (rad/s) of the rotation mode, SPEC section 1.
+    """Anti-resonance and resonance (rad/s) of the rotation mode, paper §2.
 
     ``omega_ar = sqrt(K / (J + M l1^2))``, ``omega_r = sqrt(K / J)``.
     """
@@ -141,7 +141,7 @@ def resonances(p: StageParameters) -> tuple[float, float]:
 
 
 def closed_form_tf(p: StageParameters) -> ct.TransferFunction:
-    """Closed form y/u = G1 G2 of SPEC section 1 (valid when B1 l1 = B2 l2).
+    """Closed form y/u = G1 G2 of paper §2 (valid when B1 l1 = B2 l2).
 
     ``G1 = 1/(M s^2 + B s)``, ``G2 = ((J + M l1^2) s^2 + B2 l^2 s + K) /
     (J s^2 + B2 l l2 s + K)`` with ``B = B1 + B2``.

@@ -1,4 +1,4 @@
-"""Jerk-limited point-to-point trajectories, repeated back and forth (SPEC section 5).
+"""Jerk-limited point-to-point trajectories, repeated back and forth (paper §5).
 
 The paper moves 0.4 m with a maximum velocity of 0.4 m/s (low speed) or
 1 m/s (high speed) and does not give the acceleration profile.  Defaults here:
@@ -8,7 +8,7 @@ The paper moves 0.4 m with a maximum velocity of 0.4 m/s (low speed) or
   feedback keeps > 80 % of the input range for disturbance rejection.
 * ``jmax = 500 m/s^3``: the acceleration ramps in ``amax/jmax = 20 ms``, about
   one period of the fundamental flexible mode (anti-resonance 285.5 rad/s:
-  22 ms), so the acceleration is continuous (SPEC: "continuous acceleration at
+  22 ms), so the acceleration is continuous (paper §5: "continuous acceleration at
   least") and the mode is only mildly excited.  (With 1000 m/s^3 both C1 and C2
   reach ~130 um in the first jerk phase, where feedback alone acts.)
 

@@ -1,4 +1,4 @@
-"""The paper's cases C1/C2 at low and high speed on the full twin (SPEC section 5)."""
+"""The paper's cases C1/C2 at low and high speed on the full twin (paper §5)."""
 
 import control as ct
 import numpy as np

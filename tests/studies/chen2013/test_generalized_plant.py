@@ -1,4 +1,4 @@
-"""Tests of muarc.studies.chen2013.generalized_plant (SPEC section 4, Fig. 3, eqs. 19-20)."""
+"""Tests of muarc.studies.chen2013.generalized_plant (paper §4.2, Fig. 3, eqs. 19-20)."""
 
 from __future__ import annotations
 
@@ -52,12 +52,12 @@ def test_channels_match_fig3(units):
 
 @pytest.mark.parametrize("units", ["um", "m"])
 def test_printed_controller_stabilises(units):
-    # SPEC section 4: the printed K stabilises G1*G2 (slowest closed-loop pole ~ -23)
+    # paper §4.2: the printed K stabilises G1*G2 (slowest closed-loop pole ~ -23)
     gp = paper_generalized_plant(units=units)
     K = controller_from_metres(paper.K_paper(), units)
     cl = gp.lft(K)
     assert np.max(np.linalg.eigvals(cl.A).real) < 0
-    # |wunc T| peak ~ 1.09 near 1330 rad/s (SPEC section 4): z_unc <- w_unc channel
+    # |wunc T| peak ~ 1.09 near 1330 rad/s (paper §4.2): z_unc <- w_unc channel
     mu_rs, w_pk = hinfnorm(cl[0, 0])
     assert mu_rs == pytest.approx(1.09, abs=0.01)
     assert w_pk == pytest.approx(1330, rel=0.05)

@@ -1,4 +1,4 @@
-"""identify_twin acceptance on the digital twin (issue acceptance list, SPEC section 2)."""
+"""identify_twin acceptance on the digital twin (issue acceptance list, paper §3)."""
 
 from __future__ import annotations
 
@@ -47,7 +47,7 @@ def test_mode_frequencies_within_2_percent(name, request, linearization):
     war, wr = _mode(linearization)
     assert r.omega_ar == pytest.approx(war, rel=0.02)
     assert r.omega_r == pytest.approx(wr, rel=0.02)
-    # SPEC section 2: 285.5 and 467.5 rad/s (printed 476.5 is a typo)
+    # paper §3: 285.5 and 467.5 rad/s (printed 476.5 is a typo)
     assert r.omega_ar == pytest.approx(285.5, rel=0.02)
     assert r.omega_r == pytest.approx(467.5, rel=0.02)
 
@@ -85,7 +85,7 @@ def test_time_domain_within_5_percent(name, request, twin):
     assert r.M == pytest.approx(p.M, rel=0.05)
     assert r.B == pytest.approx(p.B, rel=0.05)
     assert r.Af == pytest.approx(p.Af, rel=0.05)
-    # SPEC section 2 (paper, time domain): M = 0.61, B = 0.23, Af = 0.15
+    # paper §3 (paper, time domain): M = 0.61, B = 0.23, Af = 0.15
     for k, v in paper.TIME_DOMAIN.items():
         assert getattr(r, k) == pytest.approx(v, rel=0.05)
     # removing the force-path dynamics matters for B

@@ -1,4 +1,4 @@
-"""Paper data (SPEC sections 2, 4, 5): every check names its equation."""
+"""Paper data (paper §§3, 4.2, 5): every check names its equation."""
 
 import control as ct
 import numpy as np
@@ -21,12 +21,12 @@ def test_interface_keys_and_types(tfs):
 
 @pytest.mark.parametrize("name", ["G2", "G3"])
 def test_dc_gain_is_one(tfs, name):
-    # eq. (7): G2 and G3 carry no static gain (SPEC: 1.000 to 1e-4)
+    # eq. (7): G2 and G3 carry no static gain (1.000 to 1e-4)
     assert abs(ct.dcgain(tfs[name]) - 1.0) < 1e-3
 
 
 def test_g2_resonances(tfs):
-    # SPEC section 2: omega_ar = 285.5, omega_r = 467.5 rad/s (paper prints 476.5, a typo)
+    # paper §3: omega_ar = 285.5, omega_r = 467.5 rad/s (paper prints 476.5, a typo)
     zeros = ct.zeros(tfs["G2"])
     poles = ct.poles(tfs["G2"])
     w_ar = np.abs(zeros[np.abs(zeros.imag) > 0][0])
@@ -55,12 +55,12 @@ def test_printed_K_stabilises(tfs, plant):
     cl = ct.feedback(ct.ss(tfs["K"]) * ct.ss(G), 1)
     poles = ct.poles(cl)
     assert np.max(poles.real) < 0
-    # SPEC section 4: slowest closed-loop pole about -23
+    # paper §4.2: slowest closed-loop pole about -23
     assert np.max(poles.real) == pytest.approx(-23.2, abs=0.2)
 
 
 def test_printed_K_phase_margin(tfs):
-    # SPEC section 4 (measured on the printed data): PM ~ 23 deg at ~215 rad/s
+    # paper §4.2 (measured on the printed data): PM ~ 23 deg at ~215 rad/s
     _, pm, _, wc = ct.margin(tfs["K"] * tfs["G1"] * tfs["G2"])
     assert pm == pytest.approx(23.0, abs=0.5)
     assert wc == pytest.approx(215.0, abs=2.0)
@@ -82,7 +82,7 @@ def test_weights_eq19():
 
 
 def test_rs_mu_of_printed_K_is_about_1_09():
-    # SPEC section 4: SISO robust-stability mu |wunc T| peaks ~1.09 near 1330 rad/s
+    # paper §4.2: SISO robust-stability mu |wunc T| peaks ~1.09 near 1330 rad/s
     tfs = paper.transfer_functions()
     L = tfs["K"] * tfs["G1"] * tfs["G2"]
     T = ct.feedback(L, 1)

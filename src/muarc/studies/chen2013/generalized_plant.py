@@ -1,4 +1,4 @@
-"""The paper's generalised plant (SPEC section 4, Fig. 3, weights eq. 19).
+"""The paper's generalised plant (paper §4.2, Fig. 3, weights eq. 19).
 
 Signals (SI unless ``units="um"``)::
 

@@ -1,6 +1,6 @@
 """One-call identification of the digital twin: :func:`identify_twin`.
 
-Steps (defaults = the paper's experiment, SPEC section 2):
+Steps (defaults = the paper's experiment, paper §3):
 
 1. Excitation: random-phase multisine on every line 1 ... 4999 Hz (1 Hz
    spacing, fs = 10 kHz), crest factor minimised, amplitude spectrum shaped
@@ -21,7 +21,7 @@ Steps (defaults = the paper's experiment, SPEC section 2):
    dynamics (lag and G3) taken out of ``u``; also the raw regression.
 5. Data-driven multiplicative weight about the nominal ``G1 G2``.
 
-Why B differs (SPEC section 2): around rest the arctan friction acts like
+Why B differs (paper §3): around rest the arctan friction acts like
 a viscous damper of slope ``Af beta``; the multisine keeps the velocity
 far below ``1/beta``, so the FRF sees ``B + Af beta kappa`` with
 ``kappa = E[1/(1 + beta^2 v^2)]`` close to 1 (describing function of the

@@ -2,7 +2,7 @@
 
 Source: Chen, Yao, Wang, "mu-Synthesis Based Adaptive Robust Control of
 Linear-Motor-Driven Stages with High-Frequency Flexible Modes", 6th IFAC
-Symposium on Mechatronic Systems, 2013 (cleaned reading: ``shared/SPEC.md``).
+Symposium on Mechatronic Systems, 2013.
 
 Units: position in m, time in s, frequency in rad/s, the control input ``u``
 in the paper's (normalised) force units.  The paper's printed resonance
@@ -71,7 +71,7 @@ G3_DEN = _poly(
     [1.0, 84.0, 5.066e6],
 )
 
-#: anti-resonance and resonance of G2 (rad/s), SPEC section 2
+#: anti-resonance and resonance of G2 (rad/s), paper §3
 OMEGA_AR = float(np.sqrt(8.15e4))  # 285.5
 OMEGA_R = float(np.sqrt(2.186e5))  # 467.5 (printed 476.5: typo)
 
