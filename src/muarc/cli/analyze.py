@@ -86,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
         plot_loop(tmp / "loop.png", a.omega, L, margins={
             "gain margin": m.gain_margin, "phase margin (deg)": m.phase_margin_deg,
             "disk margin alpha": m.disk_alpha})  # fmt: skip
-    say(f"wrote {args.out}/analysis.json, report.md and 3 figures")
+    say(f"wrote {Path(args.out) / 'analysis.json'}, report.md and 3 figures")
     # the result line on stdout (--quiet silences the progress on stderr only)
     print(
         f"RS margin {a.rs_margin:.4g}, mu_NP {a.mu_np:.4g}, mu_RP {a.mu_rp:.4g}; gain "
