@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from muarc.robust.blocks import ComplexFullBlock, ComplexScalarBlock, RealScalarBlock
+from muarc.uncertain import kinds
 from muarc.uncertain.errors import AtomError, UncertainTypeError
 
 __all__ = [
@@ -207,9 +208,7 @@ Atom = RealParameter | ComplexParameter | LTIDynamics
 
 
 def _as_umat(atom: Atom):
-    from muarc.uncertain.umat import UMat
-
-    return UMat._from_atom(atom)
+    return kinds.lookup("UMat")._from_atom(atom)
 
 
 def ureal(

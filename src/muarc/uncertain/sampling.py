@@ -8,6 +8,7 @@ from typing import Any
 import control as ct
 import numpy as np
 
+from muarc.uncertain import kinds
 from muarc.uncertain.atoms import LTIDynamics
 from muarc.uncertain.errors import AtomConflictError, UncertainDimensionError, UncertainTypeError
 from muarc.uncertain.lft import Realization, close_inputs, lower_lft
@@ -310,3 +311,7 @@ def lftdata(obj: UncertainBase) -> tuple[Any, np.ndarray, tuple[str, ...]]:
         labels_out = [f"z[{i}]" for i in range(r.nz)] + list(obj.output_labels)
         return ct.ss(r.a, r.b, r.c, r.d, inputs=labels_in, outputs=labels_out), blk, names
     return np.array(r.d), blk, names
+
+
+for _f in (usubs, usample, lftdata):
+    kinds.register(_f.__name__, _f)

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from muarc.uncertain import kinds
 from muarc.uncertain.atoms import Atom, LTIDynamics
 from muarc.uncertain.errors import UncertainDimensionError, UncertainTypeError
 from muarc.uncertain.lft import Realization, append, connect, inverse, select
@@ -125,14 +126,10 @@ class UMat(UncertainBase):
     def _is_system(x: Any) -> bool:
         import control as ct
 
-        from muarc.uncertain.uss import USS
-
-        return isinstance(x, USS | ct.StateSpace | ct.TransferFunction)
+        return isinstance(x, kinds.lookup("USS") | ct.StateSpace | ct.TransferFunction)
 
     def _as_system(self):
-        from muarc.uncertain.uss import USS
-
-        return USS._coerce(self)
+        return kinds.lookup("USS")._coerce(self)
 
     def _broadcast(self, other: UMat) -> tuple[UMat, UMat]:
         a, b = self, other
@@ -481,3 +478,6 @@ def umat(value: Any) -> UMat:
     if isinstance(value, list | tuple) and value:
         return assemble([list(value)])
     raise UncertainDimensionError(f"umat: cannot interpret {value!r} as a matrix")
+
+
+kinds.register("UMat", UMat)

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from muarc.robust.blocks import ComplexFullBlock, ComplexScalarBlock, RealScalarBlock
+from muarc.uncertain import kinds
 from muarc.uncertain.atoms import Atom, LTIDynamics
 from muarc.uncertain.errors import AtomConflictError
 from muarc.uncertain.lft import Realization, permute, reduce_scalar_channels
@@ -201,18 +202,12 @@ class UncertainBase:
     # ------------------------------------------------------------- analysis
     def usample(self, n: int = 1, rng: np.random.Generator | None = None, **kw: Any):
         """Random samples, see :func:`muarc.uncertain.usample`."""
-        from muarc.uncertain.sampling import usample
-
-        return usample(self, n, rng=rng, **kw)
+        return kinds.lookup("usample")(self, n, rng=rng, **kw)
 
     def usubs(self, values: dict[str, Any], **kw: Any):
         """Substitute atom values, see :func:`muarc.uncertain.usubs`."""
-        from muarc.uncertain.sampling import usubs
-
-        return usubs(self, values, **kw)
+        return kinds.lookup("usubs")(self, values, **kw)
 
     def lftdata(self):
         """(M, blk, names), see :func:`muarc.uncertain.lftdata`."""
-        from muarc.uncertain.sampling import lftdata
-
-        return lftdata(self)
+        return kinds.lookup("lftdata")(self)

@@ -18,9 +18,10 @@ from typing import Any
 import control as ct
 import numpy as np
 
+from muarc.uncertain import kinds
 from muarc.uncertain.errors import UncertainDimensionError, UncertainTypeError
 from muarc.uncertain.lft import Realization, append, connect, inverse, select
-from muarc.uncertain.umat import UMat, _numeric, umat
+from muarc.uncertain.umat import UMat, _numeric, assemble, umat
 from muarc.uncertain.uncertain_base import DeltaBlock, UncertainBase
 
 __all__ = ["USS", "feedback", "uss"]
@@ -465,8 +466,6 @@ def uss(
         raise UncertainDimensionError(
             f"uss: D must be {p}x{m} (C rows x B columns), found {Du.shape}"
         )
-    from muarc.uncertain.umat import assemble
-
     big = assemble([[Au, Bu], [Cu, Du]])
     r = big._r  # static: rows [z; x'; y], cols [w; x; u]
     nw, nz = r.nw, r.nz
@@ -479,3 +478,6 @@ def uss(
         d[xr, xc], d[xr][:, keep_c], d[keep_r][:, xc], d[np.ix_(keep_r, keep_c)], nw, nz
     )
     return USS(dyn, big._blocks, inputs=inputs, outputs=outputs)
+
+
+kinds.register("USS", USS)
