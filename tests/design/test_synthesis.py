@@ -44,6 +44,31 @@ def test_papers_problem_through_the_toolbox(paper_design):
     np.testing.assert_allclose(kr, 1e6 * kd, rtol=1e-12)
     s = d.summary()
     assert s["rho_history"][0]["rho"] == pytest.approx(1e-2) and s["structure"] == "fig3"
+    # the D-K result at the chosen rho is kept (its history: one entry per D-K iteration)
+    assert d.musyn is not None and d.musyn.K.nstates == d.full_order
+    assert 1 <= len(d.musyn.history) <= QUICK_OPTIONS["dk_iterations"]
+    # default reduction order: weighted first (plain balanced keeps only 1.113 < 1.13 here)
+    assert [t.method for t in d.reduction_history] == ["full", "weighted"]
+
+
+def test_reduction_order_and_grid_are_options(paper_design):
+    # plain balanced truncation alone misses the target at rho = 0.75 on eq. 7's G1 G2 (margin
+    # 1.113 < 1.13, measured): the design steps down to a smaller rho, where it is met
+    omega = paper_design.omega
+    d = design_controller(
+        paper.G1() * paper.G2(),
+        paper.weights(),
+        options=DesignOptions(
+            **QUICK_OPTIONS, reduction_methods=["balanced"], sample_rate_hz=None
+        ),
+        omega=omega[::-1],  # any order: sorted
+    )
+    np.testing.assert_array_equal(d.omega, omega)
+    assert [t.method for t in d.reduction_history][:2] == ["full", "balanced"]
+    assert d.reduction_history[1].rs_margin == pytest.approx(1.1128, abs=1e-4)
+    assert not d.reduction_history[1].accepted
+    assert d.rho < paper_design.rho and d.status == "ok_rho_stepped_down"
+    assert d.rs_margin >= 1.13 and d.musyn.K.nstates == d.full_order
 
 
 def test_mixed_sensitivity_design():
@@ -108,6 +133,9 @@ def test_stability_helpers():
         ({"sample_rate_hz": -1.0}, "sample_rate_hz must be a number > 0"),
         ({"units": "nm"}, "units must be"),
         ({"omega_min": 10.0, "omega_max": 1.0}, "omega_min < omega_max"),
+        ({"reduction_methods": ()}, "reduction_methods must list 'weighted' and/or 'balanced'"),
+        ({"reduction_methods": ("hankel",)}, "once each, got ('hankel',)"),
+        ({"reduction_methods": ("weighted", "weighted")}, "once each"),
     ],
 )
 def test_bad_options(kw, msg):
@@ -121,3 +149,12 @@ def test_options_from_table():
     assert (o.rs_target, o.rho_bounds, o.max_order) == (1.5, (0.1, 10.0), 4)
     with pytest.raises(WeightSpecError, match=r"unknown option\(s\) \['speed'\]"):
         DesignOptions.from_table({"speed": 1})
+    assert DesignOptions.from_table({"reduction_methods": ["balanced"]}).reduction_methods == (
+        "balanced",
+    )
+
+
+def test_bad_grid():
+    s = ct.tf("s")
+    with pytest.raises(WeightSpecError, match="omega must be a 1-D grid of >= 2 finite"):
+        design_controller(1 / s, {"W1": 1.0, "W2": 1.0}, structure="mixsyn", omega=[1.0])

@@ -42,6 +42,10 @@ class DesignOptions:
         Discretisation.
     prewarp : float or None
         Tustin prewarping frequency (rad/s).
+    reduction_methods : tuple of {"weighted", "balanced"}
+        Order reduction methods tried in turn (:func:`muarc.robust.reduce_controller`):
+        the first whose controller meets every check is kept.  Default: the
+        closed-loop weighted (Enns) truncation first, then plain balanced truncation.
     """
 
     rs_target: float = 1.13
@@ -59,6 +63,7 @@ class DesignOptions:
     sample_rate_hz: float | None = 5000.0
     method: str = "tustin"
     prewarp: float | None = None
+    reduction_methods: tuple[str, ...] = ("weighted", "balanced")
 
     def __post_init__(self) -> None:
         for name in ("max_order", "rho_iterations", "dk_iterations", "d_order", "n_omega",
@@ -95,6 +100,20 @@ class DesignOptions:
             raise WeightSpecError(f"sample_rate_hz must be a number > 0 or absent, got {fs!r}")
         if self.units not in ("um", "mm", "m"):
             raise WeightSpecError(f"units must be 'um', 'mm' or 'm', got {self.units!r}")
+        methods = self.reduction_methods
+        if isinstance(methods, str):
+            methods = (methods,)
+        try:
+            methods = tuple(methods)
+        except TypeError:
+            methods = ()
+        if (not methods or len(set(methods)) != len(methods)
+                or any(m not in ("weighted", "balanced") for m in methods)):  # fmt: skip
+            raise WeightSpecError(
+                "reduction_methods must list 'weighted' and/or 'balanced' once each, got "
+                f"{self.reduction_methods!r}"
+            )
+        object.__setattr__(self, "reduction_methods", methods)
 
     @classmethod
     def from_table(cls, table: Mapping[str, object], **overrides: object) -> DesignOptions:

@@ -10,9 +10,10 @@
    :func:`muarc.robust.hinfsyn`, on ``G`` with its imaginary-axis poles shifted
    by a small ``eps`` (:func:`shift_jw_poles`), bisected here; every check is on
    the unshifted ``G``);
-2. order reduction to ``max_order`` states (:func:`muarc.robust.reduce_controller`:
-   the closed-loop weighted method, then plain balanced truncation), the margin
-   re-checked on the full generalised plant (:func:`muarc.robust.robust_report`);
+2. order reduction to ``max_order`` states (:func:`muarc.robust.reduce_controller`
+   with the methods of ``options.reduction_methods``, by default the closed-loop
+   weighted method, then plain balanced truncation), the margin re-checked on the
+   full generalised plant (:func:`muarc.robust.robust_report`);
    when no reduced controller meets the target, the next feasible rho of the
    search and then rho stepped down by ``rho_step`` are tried;
 3. the controller in metres (``u = K (yd - y)``), checked in closed loop on the
@@ -40,13 +41,13 @@ from muarc.design.checks import (
     sampled_loop_stable,
     shift_jw_poles,
 )
-from muarc.design.errors import DesignFailedError
+from muarc.design.errors import DesignFailedError, WeightSpecError
 from muarc.design.options import QUICK_OPTIONS, DesignOptions
 from muarc.design.plants import controller_to_metres, generalized_plant
 from muarc.robust.errors import ReductionError, RobustError
 from muarc.robust.genplant import ss_arrays
 from muarc.robust.hinfsyn import hinfsyn
-from muarc.robust.musyn import musyn
+from muarc.robust.musyn import MusynResult, musyn
 from muarc.robust.reduction import reduce_controller
 from muarc.robust.report import RobustReport
 from muarc.robust.rs_target import RsTargetError, RsTrial, musyn_rs_target
@@ -104,6 +105,9 @@ class ControllerDesign:
         (or nominal) model with ``K_discrete`` (None when not checked).
     stable_variants : dict of str -> bool
         Closed loops on the ``variants``.
+    musyn : MusynResult or None
+        The D-K result at ``rho`` (``fig3``; its ``history`` holds the μ peak and
+        γ of each iteration); None for ``mixsyn``.
     omega : ndarray
     timings : dict
     status : str
@@ -131,6 +135,7 @@ class ControllerDesign:
     omega: np.ndarray
     options: DesignOptions
     stable_variants: Mapping[str, bool] = field(default_factory=dict)
+    musyn: MusynResult | None = None
     timings: dict = field(default_factory=dict)
     status: str = "ok"
     notes: tuple[str, ...] = ()
@@ -220,7 +225,7 @@ def _rho_search_hinf(builder, opt: DesignOptions, omega, say, builder_syn) -> tu
 
 
 def _reduce_and_check(gp, K, rho, opt: DesignOptions, omega, hist, say, accept, np_max):
-    """Full controller if small enough, else balanced then weighted truncation (re-checked).
+    """Full controller if small enough, else ``opt.reduction_methods`` in turn (re-checked).
 
     ``accept(K) -> str`` is the check on the other models ("" when it passes).
     """
@@ -233,10 +238,10 @@ def _reduce_and_check(gp, K, rho, opt: DesignOptions, omega, hist, say, accept, 
                                ok_full and not note, note))  # fmt: skip
     if ok_full and not note:
         return K, rep_full, "none"
-    # closed-loop weighted (Enns) truncation first: it keeps the loop where it is sensitive;
-    # on the twin's data, plain balanced truncation at the same rho kept the RS margin but lost
-    # stability with the large-motion friction (mode damping) that the weights do not cover
-    for method in ("weighted", "balanced"):
+    # default: closed-loop weighted (Enns) truncation first, it keeps the loop where it is
+    # sensitive; on the twin's data, plain balanced truncation at the same rho kept the RS margin
+    # but lost stability with the large-motion friction (mode damping) the weights do not cover
+    for method in opt.reduction_methods:
         try:
             red = reduce_controller(K, min(opt.max_order, n), P=gp, method=method)
         except ReductionError as exc:
@@ -261,6 +266,18 @@ def _reduce_and_check(gp, K, rho, opt: DesignOptions, omega, hist, say, accept, 
     return None
 
 
+def _check_omega(omega) -> np.ndarray:
+    try:
+        w = np.asarray(omega, dtype=float)
+    except (TypeError, ValueError):
+        w = np.full(1, np.nan)
+    if w.ndim != 1 or w.size < 2 or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        raise WeightSpecError(
+            f"omega must be a 1-D grid of >= 2 finite frequencies > 0 (rad/s), got {omega!r}"
+        )
+    return np.sort(w)
+
+
 def design_controller(
     G: ct.LTI,
     weights: Mapping[str, ct.LTI],
@@ -269,6 +286,7 @@ def design_controller(
     full: ct.LTI | None = None,
     variants: Mapping[str, ct.LTI] | None = None,
     options: DesignOptions | None = None,
+    omega: np.ndarray | None = None,
     progress: Callable[[str, dict], None] | None = None,
 ) -> ControllerDesign:
     """Design a reduced-order robust controller for the nominal model ``G`` and ``weights``.
@@ -289,6 +307,9 @@ def design_controller(
         reduced controller failing one of them is rejected like one missing the
         RS target (the weights may not cover such variations).
     options : DesignOptions, optional
+    omega : numpy.ndarray, optional
+        Grid (rad/s) of the design and the checks, instead of ``options.omega``
+        (increasing, > 0).
     progress : callable, optional
         ``progress(stage, info)``; stages ``"rho_trial"``, ``"rho_search_done"``,
         ``"reduction"``, ``"step_down"``, ``"done"``.
@@ -330,7 +351,7 @@ def design_controller(
         return f"closed loop unstable on {', '.join(bad)}" if bad else ""
 
     say = progress or (lambda stage, info: None)
-    omega = opt.omega
+    omega = opt.omega if omega is None else _check_omega(omega)
     notes: list[str] = []
     timings: dict[str, float] = {}
 
@@ -355,10 +376,13 @@ def design_controller(
         except RsTargetError as exc:
             raise DesignFailedError(f"{exc}; lower rho_bounds or rs_target") from None
         rho0, K0, rho_history = search.rho, search.K, list(search.history)
+        dk_results = {rho0: search.musyn}
     else:
         rho0, K0, rho_history = _rho_search_hinf(builder, opt, omega, say, builder_syn)
+        dk_results = {}
     timings["rho_search"] = time.perf_counter() - t0
-    say("rho_search_done", {"rho": rho0, "trials": len(rho_history),
+    margin0 = next(t.rs_margin for t in rho_history if t.rho == rho0)
+    say("rho_search_done", {"rho": rho0, "rs_margin": margin0, "trials": len(rho_history),
                             "time_s": timings["rho_search"]})  # fmt: skip
     if rho0 == opt.rho_bounds[1]:
         notes.append(f"rho = {rho0:g} (the upper bound) meets the RS target: performance is "
@@ -381,11 +405,13 @@ def design_controller(
         gp = builder(rho)
         if K is None:
             if structure == "fig3":
-                K = musyn(gp, omega=omega, max_iter=opt.dk_iterations, d_order=opt.d_order).K
+                res = dk_results[rho] = musyn(gp, omega=omega, max_iter=opt.dk_iterations,
+                                              d_order=opt.d_order)  # fmt: skip
+                K = res.K
                 rep = robust_report_safe(gp, K, omega=omega)
                 tr = RsTrial(rho, rep.mu_rs, rep.mu_np, rep.mu_rp, rep.rs_margin,
                              bool(rep.stable and rep.rs_margin >= opt.rs_target),
-                             int(K.nstates), opt.dk_iterations, 0.0)  # fmt: skip
+                             int(K.nstates), len(res.history), 0.0)  # fmt: skip
             else:
                 K, tr, _ = _hinf_trial(builder, rho, omega, opt.rs_target, builder_syn)
             if rho not in {t.rho for t in rho_history}:
@@ -413,8 +439,8 @@ def design_controller(
             f"(and a stable loop on every model) found; trials: {tried}"
         )
     rho, K_full, K_red, rep, method = chosen
-    if method == "balanced":
-        notes.append("the closed-loop weighted reduction failed; plain balanced truncation used")
+    if method not in ("none", opt.reduction_methods[0]):
+        notes.append(f"the {opt.reduction_methods[0]} reduction failed; {method} truncation used")
 
     t0 = time.perf_counter()
     K_m = controller_to_metres(K_red, opt.units)
@@ -447,7 +473,7 @@ def design_controller(
         stable_full=ok_full, stable_sampled=ok_s, omega=omega, options=opt, timings=timings,
         status=status if (ok_nom and ok_full is not False and ok_s is not False
                           and all(ok_var.values())) else "unstable_loop",
-        notes=tuple(notes), stable_variants=ok_var,
+        notes=tuple(notes), stable_variants=ok_var, musyn=dk_results.get(rho),
     )  # fmt: skip
     say("done", {"rho": out.rho, "order": out.order, "rs_margin": out.rs_margin,
                  "time_s": timings["total"]})  # fmt: skip

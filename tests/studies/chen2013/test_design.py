@@ -45,6 +45,9 @@ def test_default_design_meets_margin_order_and_twin(design):
     assert len(design.musyn_history) >= 1
     assert all(h.gamma > 0 and h.mu_peak > 0 for h in design.musyn_history)
     assert set(design.timings) >= {"rho_search", "reduction", "verification", "total"}
+    # the study is the toolbox design plus its explicit checks on the twin and on P (eq. 7)
+    assert design.design.stable_variants == {"twin": True, "paper_plant": True}
+    assert design.design.structure == "fig3" and design.K_um is design.design.K_design
 
 
 def test_grid_free_rs_margin_not_above_grid(design):

@@ -1,24 +1,34 @@
 """μ-synthesis design of the paper's feedback controller (paper §4.2, Fig. 3, eqs. 19–20).
 
-Pipeline of :func:`design_mu_controller`:
+:func:`design_mu_controller` is the toolbox design
+(:func:`muarc.design.design_controller`, structure ``fig3``) applied to the
+paper's problem; the study supplies only what is the paper's:
 
-1. performance-scale search (:func:`muarc.robust.rs_target.musyn_rs_target`):
-   the largest ρ in ``rho_bounds`` whose D-K design on
-   ``paper_generalized_plant(perf_scale=ρ)`` keeps 1/μ_RS ≥ ``rs_target``
-   (the printed weights of eq. 19 are not normalised: nominal performance
-   alone cannot go below 100, so μ_RP ≫ 1 for any K); a search that ends at
-   ``rho_bounds[1]`` says so in ``status`` (the RS target never became active);
-2. order reduction to ``max_order`` states
-   (:func:`muarc.robust.reduction.reduce_controller` with a ``check`` that runs
-   :func:`muarc.robust.report.robust_report` on the full generalised plant):
-   plain balanced truncation first, closed-loop (Enns) weighted truncation if
-   the plain one loses stability or the margin;
-3. if no reduced controller meets the target, the next feasible ρ of the
-   search (descending), then ρ stepped down by ``rho_step``, is tried;
-4. the final controller, converted to metres (input = position error in m,
-   ``u_fb = −K_m (e + n)``, the convention of the printed eq. 20), is checked in
-   negative feedback on the linearised digital twin and on the paper's
-   ``P = G1 G2 G3`` (eq. 7).
+- the nominal model (default ``G1 G2`` of eq. 7) and the weights of eq. 19
+  (:func:`muarc.studies.chen2013.generalized_plant.paper_generalized_plant`
+  merges overrides into them);
+- the robust-stability target 1/μ_RS ≥ 1.13 (§4.2) and the order 9 of eq. 20;
+- two extra closed-loop checks it asks for explicitly: on the linearised
+  digital twin and on the paper's ``P = G1 G2 G3`` (eq. 7).  A reduced
+  controller that destabilises either is rejected like one missing the RS target.
+
+The toolbox runs the performance-scale (ρ) search (the printed weights of
+eq. 19 are not normalised: nominal performance alone cannot go below 100, so
+μ_RP ≫ 1 for any K), D-K at each ρ, the order reduction with the margin
+re-checked on the full generalised plant, the step-downs of ρ when no reduced
+controller meets the target, and the checks.  A search that ends at
+``rho_bounds[1]`` says so in ``status`` (``"rho_at_upper_bound"``: the RS
+target never became active).
+
+Reduction order (:data:`REDUCTION_METHODS`): the closed-loop weighted (Enns)
+truncation first, then plain balanced truncation, as the toolbox does.
+Measured on ``muarc reproduce --quick`` (ρ = 0.75, 16 → 9 states): on the
+identified ``G1 G2`` plain balanced truncation keeps the margin 1.127 < 1.13
+(rejected) and the weighted one 1.171; on eq. 7's ``G1 G2`` 1.113 (rejected)
+and 1.147.  So the controller of the experiments is the weighted one in either
+order, with one reduction fewer this way.  Only with the data-driven weight
+(ρ = 1e3, 10 → 9 states) do both methods pass; their margins agree to 7e-9
+(1.2708224 either way).
 
 μ_NP and μ_RP are peaks of upper bounds on the analysis grid; μ_RS (one
 complex full uncertainty block, so μ_RS = |M_11|) is the grid-free peak
@@ -32,25 +42,24 @@ this function and for ``muarc reproduce``'s configuration alike.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import control as ct
 import numpy as np
 
-from muarc.errors import MuarcError, MuarcInputError
-from muarc.robust.errors import ReductionError
-from muarc.robust.musyn import MusynIteration, MusynResult, musyn
-from muarc.robust.reduction import reduce_controller
-from muarc.robust.report import RobustReport, robust_report
-from muarc.robust.rs_target import RsTrial, musyn_rs_target
+from muarc.design.checks import closed_loop_stable, robust_report_safe
+from muarc.design.errors import DesignFailedError
+from muarc.design.options import DesignOptions
+from muarc.design.synthesis import ControllerDesign, ReductionTrial, design_controller
+from muarc.errors import MuarcInputError
+from muarc.robust.report import RobustReport
 from muarc.studies.chen2013 import paper
 from muarc.studies.chen2013.config import design_setting_problems
 from muarc.studies.chen2013.generalized_plant import (
     controller_from_metres,
-    controller_to_metres,
     paper_generalized_plant,
+    paper_weights,
 )
 
 __all__ = [
@@ -59,6 +68,7 @@ __all__ = [
     "MuDesignError",
     "MuDesignInputError",
     "QUICK_SETTINGS",
+    "REDUCTION_METHODS",
     "ReductionTrial",
     "analyse_controller",
     "default_design_omega",
@@ -69,8 +79,15 @@ __all__ = [
 #: settings for a fast design (``design_mu_controller(**QUICK_SETTINGS)``)
 QUICK_SETTINGS: Mapping[str, int] = {"n_omega": 61, "dk_iterations": 3, "rho_iterations": 3}
 
+#: reduction methods tried in turn (measured choice, see the module docstring)
+REDUCTION_METHODS: tuple[str, ...] = ("weighted", "balanced")
 
-class MuDesignError(MuarcError, RuntimeError):
+#: ``negative_feedback_stable(G, K_metres)``: is ``u = -K e``, ``e = G u`` internally stable?
+#: (the toolbox's :func:`muarc.design.closed_loop_stable`; returns (stable, max Re pole))
+negative_feedback_stable = closed_loop_stable
+
+
+class MuDesignError(DesignFailedError):
     """No reduced controller meeting the RS target and stabilising the plants was found."""
 
 
@@ -78,89 +95,68 @@ class MuDesignInputError(MuarcInputError):
     """Design settings outside their limits (:func:`design_setting_problems`)."""
 
 
-@dataclass(frozen=True)
-class ReductionTrial:
-    """One reduction attempt (one ρ, one method), margin re-checked on the full plant."""
-
-    rho: float
-    method: str
-    order: int
-    full_order: int
-    rs_margin: float
-    stable: bool
-    accepted: bool
-    note: str = ""
+def _forward(name: str, doc: str) -> property:
+    return property(lambda self: getattr(self.design, name), doc=doc)
 
 
 @dataclass(frozen=True)
 class MuDesign:
-    """Result of :func:`design_mu_controller`.
+    """Result of :func:`design_mu_controller`: the toolbox design and the paper's checks.
 
     Attributes
     ----------
-    K_um : control.StateSpace
-        Reduced controller, input = measurement y in µm (``u_fb = K_um y``,
-        ``y = −(e + n)·1e6``), output u in normalised force units.
-    K : control.StateSpace
-        Same controller with input in metres, negative-feedback convention of
-        eq. 20: ``u_fb = −K (e + n)``.
-    order : int
-        States of the reduced controller (≤ ``max_order``).
-    rho : float
-        Performance scale of the design.
-    mu_rs, mu_np, mu_rp, rs_margin : float
-        Peaks of the reduced controller on the ρ-scaled plant; ``rs_margin = 1/mu_rs``.
-    full_order, full_rs_margin : int, float
-        Order and RS margin of the unreduced D-K controller at ``rho``.
-    musyn : MusynResult
-        D-K result at ``rho`` (``musyn.history``: per-iteration μ peak and γ).
-    musyn_history : tuple of MusynIteration
-        Alias of ``musyn.history`` (for a D-K history plot).
-    rho_history : tuple of RsTrial
-        Every ρ of the search (ρ, μ's, margin, feasible), then the step-downs.
-    reduction_history : tuple of ReductionTrial
-    report : RobustReport
-        Robustness curves of the reduced controller on the ρ-scaled plant.
+    design : muarc.design.ControllerDesign
+        The toolbox record (ρ search, D-K, reduction, checks on every model).
     stable_on_twin, stable_on_paper_plant : bool
         Negative-feedback closed loop with ``K`` stable on the linearised twin
         and on ``G1 G2 G3`` of eq. 7.
     twin_poles_max_real : float
         Largest real part of the closed-loop poles on the twin (rad/s).
-    omega : numpy.ndarray
-        Analysis grid (rad/s).
-    timings : dict
-        Wall time (s) of ``"rho_search"``, ``"reduction"``, ``"verification"``, ``"total"``.
     status : str
         ``"ok"``; ``"ok_rho_stepped_down"`` (the reduced controller at the
         searched ρ missed the target, a smaller ρ was used); or
         ``"rho_at_upper_bound"``: the search ended at ``rho_bounds[1]`` (the RS
         target never became active, so the design is limited by the search
         interval, not by robust stability: μ_NP ≈ 100·ρ is then huge).
-    notes : tuple of str
+
+    The other attributes are those of ``design``: ``K`` (input in metres,
+    ``u_fb = −K (e + n)``, the convention of eq. 20), ``K_um`` (input = the
+    measurement in µm, ``design.K_design``), ``order``, ``rho``, ``mu_rs``,
+    ``mu_np``, ``mu_rp``, ``rs_margin`` (of the reduced controller on the
+    ρ-scaled plant), ``full_order``, ``full_rs_margin``, ``musyn`` (D-K result at
+    ρ) and ``musyn_history``, ``rho_history``, ``reduction_history``, ``report``,
+    ``omega``, ``timings`` (``"rho_search"``, ``"reduction"``, ``"verification"``,
+    ``"total"``, s) and ``notes``.
     """
 
-    K_um: ct.StateSpace
-    K: ct.StateSpace
-    order: int
-    rho: float
-    mu_rs: float
-    mu_np: float
-    mu_rp: float
-    rs_margin: float
-    full_order: int
-    full_rs_margin: float
-    musyn: MusynResult
-    musyn_history: tuple[MusynIteration, ...]
-    rho_history: tuple[RsTrial, ...]
-    reduction_history: tuple[ReductionTrial, ...]
-    report: RobustReport
+    design: ControllerDesign
     stable_on_twin: bool
     stable_on_paper_plant: bool
     twin_poles_max_real: float
-    omega: np.ndarray
-    timings: dict
     status: str
-    notes: tuple[str, ...]
+
+    K = _forward("K", "Reduced controller, input in metres (eq. 20 convention).")
+    K_um = _forward("K_design", "Reduced controller, input = measurement y in µm.")
+    order = _forward("order", "States of the reduced controller (<= max_order).")
+    rho = _forward("rho", "Performance scale of the design.")
+    mu_rs = _forward("mu_rs", "μ_RS of the reduced controller (grid-free peak).")
+    mu_np = _forward("mu_np", "μ_NP peak on the ρ-scaled plant.")
+    mu_rp = _forward("mu_rp", "μ_RP peak (upper bound) on the ρ-scaled plant.")
+    rs_margin = _forward("rs_margin", "1/μ_RS of the reduced controller.")
+    full_order = _forward("full_order", "Order of the unreduced D-K controller.")
+    full_rs_margin = _forward("full_rs_margin", "RS margin of the unreduced controller at ρ.")
+    musyn = _forward("musyn", "D-K result at ρ (MusynResult).")
+    rho_history = _forward("rho_history", "Every ρ of the search, then the step-downs.")
+    reduction_history = _forward("reduction_history", "Reduction trials (ReductionTrial).")
+    report = _forward("report", "RobustReport of the reduced controller on the ρ-scaled plant.")
+    omega = _forward("omega", "Design grid (rad/s).")
+    timings = _forward("timings", "Wall times (s) of the steps.")
+    notes = _forward("notes", "Notes of the design (tuple of str).")
+
+    @property
+    def musyn_history(self) -> tuple:
+        """D-K iterations at ρ (μ peak and γ per iteration, for the D-K history plot)."""
+        return self.design.musyn.history
 
 
 @dataclass(frozen=True)
@@ -195,25 +191,6 @@ def default_design_omega(n_omega: int = 121, omega_min: float = 0.1, omega_max: 
     return np.geomspace(omega_min, omega_max, int(n_omega))
 
 
-def negative_feedback_stable(G, K_metres) -> tuple[bool, float]:
-    """Is ``u = −K e`` with ``e = G u`` internally stable? Returns (stable, max Re pole).
-
-    Both ``G`` (u → position in m) and ``K_metres`` (m → u) as control systems.
-
-    Examples
-    --------
-    >>> import control as ct
-    >>> negative_feedback_stable(ct.tf([1.0], [1.0, 1.0, 0.0]), ct.tf([1.0], [1.0]))[0]
-    True
-    """
-    g = ct.ss(G)
-    k = ct.ss(K_metres)
-    cl = ct.feedback(ct.series(k, g), 1, sign=-1)  # state space of the loop: K and G states
-    a = np.asarray(cl.A, dtype=float)
-    mre = float(np.max(np.linalg.eigvals(a).real)) if a.size else -np.inf
-    return bool(mre < 0), mre
-
-
 def _check_inputs(rs_target, max_order, dk_iterations, d_order, rho_iterations, rho_bounds):
     problems = design_setting_problems(
         rs_target=rs_target,
@@ -244,6 +221,12 @@ def _check_omega(omega) -> np.ndarray:
             f"omega must be a 1-D grid of >= 2 finite frequencies > 0 (rad/s), got shape {w.shape}"
         )
     return np.sort(w)
+
+
+def _twin_linearisation() -> ct.StateSpace:
+    from muarc.studies.chen2013.twin import default_twin
+
+    return default_twin().linearize()
 
 
 def design_mu_controller(
@@ -298,221 +281,52 @@ def design_mu_controller(
 
     Raises
     ------
-    ValueError
+    MuDesignInputError
         Bad options.
-    muarc.robust.rs_target.RsTargetError
-        The target is not met even at ``rho_bounds[0]`` by the full-order design.
     MuDesignError
-        No reduced controller meets the target and stabilises the plants.
+        The target is not met even at ``rho_bounds[0]`` by the full-order design,
+        or no reduced controller meets it and stabilises the twin and ``P``.
     """
-    t_start = time.perf_counter()
     _check_inputs(rs_target, max_order, dk_iterations, d_order, rho_iterations, rho_bounds)
     omega = default_design_omega(n_omega) if omega is None else _check_omega(omega)
-    say = progress if progress is not None else (lambda stage, info: None)
-    notes: list[str] = []
-    timings: dict[str, float] = {}
-
-    def builder(r: float):
-        return paper_generalized_plant(G=G, weights=weights, units="um", perf_scale=r)
-
-    # 1. performance-scale search (D-K on the same grid as the checks)
-    t0 = time.perf_counter()
-    search = musyn_rs_target(
-        builder,
-        rs_target=rs_target,
-        rho_bounds=rho_bounds,
-        n_bisect=int(rho_iterations),
-        omega=omega,
-        search_points=omega.size,
-        max_iter=int(dk_iterations),
+    options = DesignOptions(
+        rs_target=float(rs_target),
+        max_order=int(max_order),
+        units="um",
+        rho_bounds=tuple(rho_bounds),
+        rho_iterations=int(rho_iterations),
+        dk_iterations=int(dk_iterations),
         d_order=int(d_order),
-        progress=lambda tr: say("rho_trial", _trial_info(tr)),
+        rho_step=float(rho_step),
+        max_step_downs=int(max_step_downs),
+        sample_rate_hz=None,  # run_paper_case discretises (paper §5: 5 kHz)
+        reduction_methods=REDUCTION_METHODS,
     )
-    timings["rho_search"] = time.perf_counter() - t0
-    say(
-        "rho_search_done",
-        {
-            "rho": search.rho,
-            "rs_margin": search.rs_margin,
-            "status": search.status,
-            "trials": len(search.history),
-            "time_s": timings["rho_search"],
-        },
-    )
-    if search.status == "upper_bound_feasible":
-        notes.append(
-            f"rho search: rho_max = {search.rho:g} already meets the RS target "
-            f"(margin {search.rs_margin:.4g}); the performance scale is not limited by RS"
+    nominal = paper.G1() * paper.G2() if G is None else G
+    full_weights = paper_weights(weights)
+    twin_lin, P = _twin_linearisation(), paper.P()
+    try:
+        d = design_controller(
+            nominal,
+            full_weights,
+            structure="fig3",
+            variants={"twin": twin_lin, "paper_plant": P},
+            options=options,
+            omega=omega,
+            progress=progress,
         )
-    rho_history = list(search.history)
-
-    # 2.-3. reduction with re-check; fall back to lower rho
-    t0 = time.perf_counter()
-    red_hist: list[ReductionTrial] = []
-    feas = sorted({t.rho for t in search.history if t.feasible}, reverse=True)
-    queue: list[tuple[float, MusynResult | None]] = [(search.rho, search.musyn)]
-    queue += [(r, None) for r in feas if r != search.rho]
-    chosen = None
-    n_steps = 0
-    status = "rho_at_upper_bound" if search.status == "upper_bound_feasible" else "ok"
-    while chosen is None:
-        if queue:
-            rho, res = queue.pop(0)
-        else:
-            if n_steps >= max_step_downs:
-                break
-            n_steps += 1
-            rho, res = min(t.rho for t in rho_history) * rho_step, None
-        gp = builder(rho)
-        if res is None:
-            res = musyn(gp, omega=omega, max_iter=int(dk_iterations), d_order=int(d_order))
-            rep_full = robust_report(gp, res.K, omega=omega)
-            mu_f, marg_f = rep_full.mu_rs, rep_full.rs_margin
-            tr = RsTrial(
-                rho=rho,
-                mu_rs=mu_f,
-                mu_np=rep_full.mu_np,
-                mu_rp=rep_full.mu_rp,
-                rs_margin=marg_f,
-                feasible=bool(rep_full.stable and marg_f >= rs_target),
-                controller_order=int(res.K.nstates),
-                dk_iterations=len(res.history),
-                time=0.0,
-            )
-            if rho not in {t.rho for t in rho_history}:
-                rho_history.append(tr)
-                say("step_down", _trial_info(tr))
-            if not tr.feasible:
-                continue
-        chosen = _reduce_and_check(gp, res, rho, max_order, rs_target, omega, red_hist, say)
-        if chosen is not None and rho != search.rho:
-            status = "ok_rho_stepped_down"
-            notes.append(
-                f"reduced controller at rho = {search.rho:g} missed the target; used rho = {rho:g}"
-            )
-    timings["reduction"] = time.perf_counter() - t0
-    if chosen is None:
-        raise MuDesignError(
-            f"no controller of order <= {max_order} with RS margin >= {rs_target} found; "
-            f"reduction trials: {[(t.rho, t.method, round(t.rs_margin, 4)) for t in red_hist]}"
-        )
-    rho, res, k_red, rep, method = chosen
-    if method == "weighted":
-        notes.append("reduction needed the closed-loop weighted (Enns) method")
-    elif method == "none":
-        notes.append("no reduction needed")
-
-    # 4. verification on the twin and on P = G1 G2 G3
-    t0 = time.perf_counter()
-    k_m = ct.ss(controller_to_metres(k_red, "um"))
-    from muarc.studies.chen2013.twin import default_twin
-
-    ok_twin, mre_twin = negative_feedback_stable(default_twin().linearize(), k_m)
-    ok_p, _ = negative_feedback_stable(paper.P(), k_m)
-    timings["verification"] = time.perf_counter() - t0
-    if not ok_twin:
-        notes.append(f"closed loop on the linearised twin UNSTABLE (max Re {mre_twin:.3g})")
-    if not ok_p:
-        notes.append("closed loop on P = G1 G2 G3 UNSTABLE")
-    timings["total"] = time.perf_counter() - t_start
-    full_rep_margin = next(
-        (t.rs_margin for t in red_hist if t.rho == rho and t.method == "full"), np.nan
-    )
-    out = MuDesign(
-        K_um=k_red,
-        K=k_m,
-        order=int(k_red.nstates),
-        rho=float(rho),
-        mu_rs=rep.mu_rs,
-        mu_np=rep.mu_np,
-        mu_rp=rep.mu_rp,
-        rs_margin=rep.rs_margin,
-        full_order=int(res.K.nstates),
-        full_rs_margin=float(full_rep_margin),
-        musyn=res,
-        musyn_history=res.history,
-        rho_history=tuple(rho_history),
-        reduction_history=tuple(red_hist),
-        report=rep,
-        stable_on_twin=ok_twin,
-        stable_on_paper_plant=ok_p,
-        twin_poles_max_real=mre_twin,
-        omega=omega,
-        timings=timings,
+    except DesignFailedError as exc:
+        raise MuDesignError(str(exc)) from None
+    status = d.status
+    if status == "ok" and d.rho == options.rho_bounds[1]:
+        status = "rho_at_upper_bound"
+    return MuDesign(
+        design=d,
+        stable_on_twin=bool(d.stable_variants["twin"]),
+        stable_on_paper_plant=bool(d.stable_variants["paper_plant"]),
+        twin_poles_max_real=closed_loop_stable(twin_lin, d.K)[1],
         status=status,
-        notes=tuple(notes),
     )
-    say(
-        "done",
-        {
-            "rho": out.rho,
-            "order": out.order,
-            "rs_margin": out.rs_margin,
-            "stable_on_twin": ok_twin,
-            "time_s": timings["total"],
-        },
-    )
-    return out
-
-
-def _trial_info(tr: RsTrial) -> dict:
-    return {
-        "rho": tr.rho,
-        "rs_margin": tr.rs_margin,
-        "mu_rs": tr.mu_rs,
-        "mu_np": tr.mu_np,
-        "feasible": tr.feasible,
-        "order": tr.controller_order,
-        "time_s": tr.time,
-    }
-
-
-def _reduce_and_check(gp, res, rho, max_order, rs_target, omega, hist, say):
-    """Reduce ``res.K`` (plain, then weighted); return the first accepted design or None.
-
-    The margin of each reduced controller is checked by ``reduce_controller``'s
-    ``check`` (a :func:`robust_report` on the full ρ-scaled plant).
-    """
-    K = res.K
-    n = int(K.nstates)
-    rep_full = robust_report(gp, K, omega=omega)
-    ok_full = n <= max_order and rep_full.stable and rep_full.rs_margin >= rs_target
-    hist.append(
-        ReductionTrial(rho, "full", n, n, rep_full.rs_margin, rep_full.stable, bool(ok_full))
-    )
-    if ok_full:
-        return rho, res, K, rep_full, "none"
-    for method in ("balanced", "weighted"):
-        reports: list[RobustReport] = []
-
-        def check(k_red, reports=reports):
-            rep = robust_report(gp, k_red, omega=omega)
-            reports.append(rep)
-            return bool(rep.stable and rep.rs_margin >= rs_target)
-
-        try:
-            red = reduce_controller(K, max_order, P=gp, method=method, check=check)
-        except ReductionError as exc:
-            hist.append(ReductionTrial(rho, method, max_order, n, np.nan, False, False, str(exc)))
-            continue
-        rep = reports[-1]
-        ok = bool(red.check_passed and red.stable)
-        note = "" if red.stable else "closed loop unstable"
-        margin = rep.rs_margin if rep.stable else np.nan
-        hist.append(ReductionTrial(rho, method, red.order, n, margin, rep.stable, ok, note))
-        say(
-            "reduction",
-            {
-                "rho": rho,
-                "method": method,
-                "stable": rep.stable,
-                "rs_margin": margin,
-                "order": red.order,
-            },
-        )
-        if ok:
-            return rho, res, red.K, rep, method
-    return None
 
 
 def analyse_controller(
@@ -543,23 +357,18 @@ def analyse_controller(
     k_m = ct.ss(K_metres)
     k_um = ct.ss(controller_from_metres(k_m, "um"))
     gp = paper_generalized_plant(G=G, weights=weights, units="um", perf_scale=perf_scale)
-    rep = robust_report(gp, k_um, omega=omega)
-    from muarc.studies.chen2013.twin import default_twin
-
-    ok_twin, _ = negative_feedback_stable(default_twin().linearize(), k_m)
-    ok_p, _ = negative_feedback_stable(paper.P(), k_m)
-    mu_rs, margin = rep.mu_rs, rep.rs_margin
+    rep = robust_report_safe(gp, k_um, omega=omega)
     return ControllerAnalysis(
         K=k_m,
         K_um=k_um,
         perf_scale=float(perf_scale),
-        mu_rs=mu_rs,
+        mu_rs=rep.mu_rs,
         omega_rs=rep.omega_rs,
         mu_np=rep.mu_np,
         mu_rp=rep.mu_rp,
-        rs_margin=margin,
+        rs_margin=rep.rs_margin,
         stable=rep.stable,
-        stable_on_twin=ok_twin,
-        stable_on_paper_plant=ok_p,
+        stable_on_twin=closed_loop_stable(_twin_linearisation(), k_m)[0],
+        stable_on_paper_plant=closed_loop_stable(paper.P(), k_m)[0],
         report=rep,
     )

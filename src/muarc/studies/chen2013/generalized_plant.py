@@ -1,4 +1,4 @@
-"""The paper's generalised plant (SPEC section 4, Fig. 3, weights eq. 19).
+"""The paper's generalised plant (paper §4, Fig. 3, weights eq. 19).
 
 Signals (SI unless ``units="um"``)::
 
@@ -31,6 +31,7 @@ __all__ = [
     "controller_to_metres",
     "paper_blk",
     "paper_generalized_plant",
+    "paper_weights",
 ]
 
 #: error/measurement scale: value in the unit per metre
@@ -81,14 +82,25 @@ def paper_generalized_plant(
     _scale(units)
     if G is None:
         G = paper.G1() * paper.G2()
+    # the generic Fig. 3 structure lives in the toolbox (muarc.design.plants)
+    return fig3_generalized_plant(G, paper_weights(weights), units=units, perf_scale=perf_scale)
+
+
+def paper_weights(overrides: Mapping | None = None) -> dict:
+    """The weights of eq. 19 (``wunc, wd, wn, wu, we``) with ``overrides`` replacing some.
+
+    Examples
+    --------
+    >>> sorted(paper_weights({"wd": 2.0}))
+    ['wd', 'we', 'wn', 'wu', 'wunc']
+    """
     w = dict(paper.weights())
-    if weights is not None:
-        unknown = set(weights) - set(w)
+    if overrides is not None:
+        unknown = set(overrides) - set(w)
         if unknown:
             raise ValueError(f"unknown weight names {sorted(unknown)}; expected {sorted(w)}")
-        w.update(weights)
-    # the generic Fig. 3 structure lives in the toolbox (muarc.design.plants)
-    return fig3_generalized_plant(G, w, units=units, perf_scale=perf_scale)
+        w.update(overrides)
+    return w
 
 
 def controller_to_metres(K, units: str = "um"):
