@@ -1,4 +1,4 @@
-"""Safe output folders (issue 11, items 1-4): never delete what muarc did not write."""
+"""Safe outputs (issue 11, items 1-4): never delete what muarc did not write; atomic files."""
 
 from __future__ import annotations
 
@@ -18,10 +18,13 @@ from muarc.outputs import (
     MANIFEST,
     Interrupted,
     OutputError,
+    OutputExistsError,
     check_output_dir,
+    check_output_file,
     output_folder,
     read_manifest,
     strict_json,
+    write_file,
 )
 
 SRC = str(Path(__file__).resolve().parents[1] / "src")
@@ -319,3 +322,64 @@ def test_manifest_reader_ignores_foreign_json(tmp_path):
     # a folder holding only a foreign manifest is not a muarc output
     with pytest.raises(OutputError, match="not a muarc output"):
         check_output_dir(tmp_path, force=True)
+
+
+# --- single output files (check_output_file, write_file) -----------------------------------
+
+
+def test_file_written_through_a_sibling_and_not_overwritten(tmp_path):
+    p = tmp_path / "a.txt"
+    assert write_file(p, "one") == p and p.read_text() == "one"
+    with pytest.raises(OutputExistsError, match=r"exists; pass --force to overwrite it") as exc:
+        write_file(p, "two")
+    assert isinstance(exc.value, MuarcError) and isinstance(exc.value, FileExistsError)
+    assert p.read_text() == "one"
+    write_file(p, b"two", force=True)
+    assert p.read_bytes() == b"two"
+    assert sorted(q.name for q in tmp_path.iterdir()) == ["a.txt"]  # no temporary left
+
+
+def test_file_mode_follows_the_umask(tmp_path):
+    old = os.umask(0o027)
+    try:
+        p = write_file(tmp_path / "m.json", "{}")
+    finally:
+        os.umask(old)
+    assert p.stat().st_mode & 0o777 == 0o640  # tempfile.mkstemp would give 0o600
+
+
+@pytest.mark.parametrize(
+    ("name", "error", "match"),
+    [
+        ("", OutputError, r"output file '' is an empty name"),
+        ("sub", OutputError, r"output '.*sub' is a folder, expected a file name"),
+        ("no/a.txt", FileNotFoundError, r"folder '.*no' of output '.*a.txt' does not exist"),
+    ],
+)
+def test_bad_output_files_write_nothing(tmp_path, name, error, match):
+    (tmp_path / "sub").mkdir()
+    before = _tree(tmp_path)
+    target = "" if not name else str(tmp_path / name)
+    with pytest.raises(error, match=match) as exc:
+        write_file(target, "x")
+    assert isinstance(exc.value, OutputError)
+    assert _tree(tmp_path) == before and sorted(os.listdir(tmp_path)) == ["sub"]
+
+
+def test_file_failure_leaves_nothing(tmp_path, monkeypatch):
+    p = tmp_path / "k.json"
+    p.write_text("old")
+
+    def boom(src, dst):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(os, "replace", boom)
+    with pytest.raises(OSError, match="No space left"):
+        write_file(p, "new", force=True)
+    assert p.read_text() == "old" and sorted(os.listdir(tmp_path)) == ["k.json"]
+
+
+def test_unwritable_folder_of_a_file_detected_first(tmp_path, monkeypatch):
+    monkeypatch.setattr(os, "access", lambda *a, **k: False)
+    with pytest.raises(OutputError, match=r"cannot be written: .* is read-only"):
+        check_output_file(tmp_path / "m.json")

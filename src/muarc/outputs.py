@@ -1,8 +1,8 @@
 """Safe output folders: muarc never deletes a file it did not write.
 
-Every verb that writes a folder of results (``muarc reproduce --out DIR``, and
-later ``identify``, ``design``, ``analyze``, ``export``, ``campaign``) goes
-through :func:`output_folder`:
+Every verb that writes a folder of results (``muarc reproduce --out DIR``,
+``identify --figures``, ``analyze --out``, ``simulate --out``, ``export --c``)
+goes through :func:`output_folder`:
 
 1. **Check first, write nothing** (:func:`check_output_dir`).  Refused up
    front, with a one-line :class:`OutputError`: an empty name (``--out ''``,
@@ -22,6 +22,13 @@ through :func:`output_folder`:
 4. **Clean up** on any exception, ``KeyboardInterrupt`` and, inside
    :func:`catch_signals`, SIGTERM: the staging folder (and any parent folder
    created for it) is removed, the target is untouched.
+
+A single output file (``identify --out model.json``, ``design --out K.json``, a
+written FRF or time record) goes through :func:`check_output_file` (before any
+work) and :func:`write_file`: an existing file is replaced only with
+``force=True``, the data are written to a temporary sibling
+(``.<name>.muarc-tmp-<random>``, the umask's mode) and moved into place with one
+atomic ``os.replace``; on any error the sibling is removed and nothing is left.
 
 :func:`strict_json` (:mod:`muarc.strict_json`) turns a result tree into strict
 JSON (NaN and ±inf become ``null`` and every replacement is listed with its
@@ -72,13 +79,17 @@ __all__ = [
     "MANIFEST",
     "Interrupted",
     "OutputError",
+    "OutputExistsError",
     "OutputFolder",
+    "OutputFolderMissingError",
     "OutputPlan",
     "catch_signals",
     "check_output_dir",
+    "check_output_file",
     "output_folder",
     "read_manifest",
     "strict_json",
+    "write_file",
 ]
 
 #: name of the manifest that marks a folder as written by muarc
@@ -89,6 +100,14 @@ _TMP_MARK = ".muarc-tmp-"
 
 class OutputError(MuarcError, ValueError):
     """The output folder is refused (or cannot be written); nothing was written."""
+
+
+class OutputExistsError(OutputError, FileExistsError):
+    """An output file exists and ``force`` was not given (nothing was written)."""
+
+
+class OutputFolderMissingError(OutputError, FileNotFoundError):
+    """The folder of an output file does not exist (nothing was written)."""
 
 
 @dataclass(frozen=True)
@@ -493,3 +512,79 @@ def output_folder(
         folder.commit()
     finally:
         folder.discard()
+
+
+def check_output_file(out: str | os.PathLike, *, force: bool = False) -> Path:
+    """Check that the file ``out`` may be written (new, or ``force``), writing nothing.
+
+    Raises
+    ------
+    OutputExistsError
+        ``out`` exists and ``force`` is False.
+    OutputFolderMissingError
+        Its folder does not exist.
+    OutputError
+        An empty name, a folder, or a read-only folder.
+
+    Examples
+    --------
+    >>> check_output_file("new_file.json").name
+    'new_file.json'
+    >>> check_output_file(".")
+    Traceback (most recent call last):
+    ...
+    muarc.outputs.OutputError: output '.' is a folder, expected a file name
+    """
+    raw = os.fsdecode(os.fspath(out))
+    if not raw.strip():
+        raise OutputError(f"output file {raw!r} is an empty name (an unset shell variable?)")
+    p = Path(raw)
+    if p.is_dir():
+        raise OutputError(f"output {raw!r} is a folder, expected a file name")
+    if (p.exists() or p.is_symlink()) and not force:
+        raise OutputExistsError(f"output file {raw!r} exists; pass --force to overwrite it")
+    parent = p.parent
+    if not parent.is_dir():
+        raise OutputFolderMissingError(f"folder {str(parent)!r} of output {raw!r} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"output file {raw!r} cannot be written: {str(parent)!r} is read-only")
+    return p
+
+
+def write_file(out: str | os.PathLike, data: bytes | str, *, force: bool = False) -> Path:
+    """Write ``data`` (bytes, or text as UTF-8) to ``out`` through a temporary sibling.
+
+    The sibling is moved into place by one atomic ``os.replace``; on any error
+    (including an interrupt) it is removed and ``out`` is untouched.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> d = tempfile.TemporaryDirectory()
+    >>> p = write_file(os.path.join(d.name, "a.txt"), "hello")
+    >>> p.read_text(), sorted(os.listdir(d.name))
+    ('hello', ['a.txt'])
+    >>> write_file(p, "again")
+    Traceback (most recent call last):
+    ...
+    muarc.outputs.OutputExistsError: output file '...a.txt' exists; pass --force to overwrite it
+    >>> write_file(p, b"new", force=True).read_text()
+    'new'
+    >>> d.cleanup()
+    """
+    p = check_output_file(out, force=force)
+    blob = data.encode("utf-8") if isinstance(data, str) else bytes(data)
+    tmp = p.parent / f".{p.name}{_TMP_MARK}{secrets.token_hex(8)}"
+    # O_EXCL: never an existing file; mode 0o666 & ~umask, unlike tempfile.mkstemp (0600)
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(blob)
+        if not force and (p.exists() or p.is_symlink()):  # appeared meanwhile
+            raise OutputExistsError(f"output file {str(p)!r} exists; pass --force to overwrite it")
+        os.replace(tmp, p)  # atomic on the same file system
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return p

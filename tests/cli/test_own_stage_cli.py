@@ -145,3 +145,26 @@ def test_subprocess_error_is_one_line(tmp_path):
     assert r.returncode == 2
     assert r.stderr.strip().count("\n") == 0 and "empty file" in r.stderr
     assert not (tmp_path / "m.json").exists()
+
+
+def test_output_folders_are_muarc_outputs(tmp_path, capsys, contract):
+    # the folder verbs write through muarc.outputs: a manifest, --force replaces only a
+    # previous muarc output, and a folder holding the user's files is refused even with --force
+    from muarc.outputs import read_manifest
+
+    wd, _ = contract
+    c = tmp_path / "c"
+    assert main(["export", str(wd / "K.json"), "--c", str(c), "--quiet"]) == 0
+    assert read_manifest(c)["kind"] == "export" and "muarc_K.h" in read_manifest(c)["files"]
+    argv = ["export", str(wd / "K.json"), "--c", str(c), "--quiet"]
+    assert "holds a previous muarc output; pass --force" in _fails(argv, capsys)
+    (c / "notes.txt").write_text("mine")
+    assert main([*argv, "--force"]) == 0
+    assert (c / "notes.txt").read_text() == "mine"  # the user's file stays
+    mine = tmp_path / "firmware"
+    mine.mkdir()
+    (mine / "main.c").write_text("int main(void) { return 0; }\n")
+    msg = _fails(["export", str(wd / "K.json"), "--c", str(mine), "--force"], capsys)
+    assert "not a muarc output (it holds main.c)" in msg
+    assert sorted(p.name for p in mine.iterdir()) == ["main.c"]
+    capsys.readouterr()

@@ -25,7 +25,12 @@ class Say:
 
 def add_output_flags(p: argparse.ArgumentParser) -> None:
     """``--force`` and ``--quiet``."""
-    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="overwrite an existing output file, or replace a previous muarc output folder "
+        "(a folder muarc did not write is never replaced)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress output on stderr")
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
 from muarc.cli._common import Say, add_output_flags, positive
 
@@ -46,12 +45,13 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from muarc.design import analyze_controller, load_weights
-    from muarc.io import check_output_dir, load_model, staged_output_dir
+    from muarc.io import load_model
+    from muarc.outputs import check_output_dir, output_folder
     from muarc.report.figures import plot_mu
     from muarc.report.stageplots import plot_loop, plot_sensitivities
 
     say = Say("analyze", args.quiet)
-    check_output_dir(args.out, args.force)
+    plan = check_output_dir(args.out, force=args.force, kind="analyze")
     kf = load_model(args.controller, kind="controller")
     model = load_model(args.model, kind="plant")
     K = kf.systems.get("K")
@@ -73,8 +73,8 @@ def run(args: argparse.Namespace) -> int:
     rep = a.report
     L = (np.asarray(ct.frequency_response(model.system("nominal"), a.omega).complex).ravel()
          * np.asarray(ct.frequency_response(K, a.omega).complex).ravel())  # fmt: skip
-    with staged_output_dir(args.out, args.force) as tmp:
-        tmp = Path(tmp)
+    with output_folder(args.out, force=args.force, kind="analyze", plan=plan) as out:
+        tmp = out.path
         (tmp / "analysis.json").write_text(json.dumps(_clean(a.summary()), indent=1) + "\n")
         (tmp / "report.md").write_text(_report_md(args.controller, args.model, ws, a))
         plot_mu(tmp / "mu.png", {"RS": (rep.omega, rep.rs_upper, rep.rs_lower),

@@ -42,10 +42,11 @@ def _feedforward(args, ws, model, say):
 def run(args: argparse.Namespace) -> int:
     from muarc.design import QUICK_OPTIONS, DesignOptions, design_controller, load_weights
     from muarc.design.controller_file import controller_model_file
-    from muarc.io import check_output_file, load_model, provenance, save_model
+    from muarc.io import load_model, provenance, save_model
+    from muarc.outputs import check_output_file
 
     say = Say("design", args.quiet)
-    check_output_file(args.out, args.force)
+    check_output_file(args.out, force=args.force)
     model = load_model(args.model, kind="plant")
     ws = load_weights(args.weights, model)
     say(f"weights: {ws.source} (structure {ws.structure})")

@@ -35,11 +35,12 @@ def run(args: argparse.Namespace) -> int:
 
     from muarc.design.controller_file import read_controller
     from muarc.export import check_prefix, coefficient_files, controller_c_files
-    from muarc.io import check_output_dir, load_model, staged_output_dir
+    from muarc.io import load_model
+    from muarc.outputs import check_output_dir, output_folder
 
     say = Say("export", args.quiet)
     P = check_prefix(args.prefix)
-    check_output_dir(args.c, args.force)
+    plan = check_output_dir(args.c, force=args.force, kind="export")
     kf = load_model(args.controller, kind="controller")
     c = read_controller(kf, sample_rate_hz=args.sample_rate)
     if args.no_feedforward:
@@ -60,13 +61,12 @@ def run(args: argparse.Namespace) -> int:
                 (Path(td) / k).write_text(v)
             compile_shared(sorted(Path(td).glob("*.c")), Path(td) / "check.so")
         say("compiled cleanly with -std=c99 -Wall -Wextra -pedantic -Werror")
-    with staged_output_dir(args.c, args.force) as tmp:
+    with output_folder(args.c, force=args.force, kind="export", plan=plan) as out:
         for k, v in files.items():
-            (Path(tmp) / k).write_text(v)
+            out.write_text(k, v)
         for k, v in blobs.items():
-            (Path(tmp) / k).write_bytes(v)
-        (Path(tmp) / "README.txt").write_text(_README.format(name=args.controller, P=P,
-                                                              Ts=c.discrete.Ts))  # fmt: skip
+            out.file(k).write_bytes(v)
+        out.write_text("README.txt", _README.format(name=args.controller, P=P, Ts=c.discrete.Ts))
     n = len(files) + len(blobs) + 1
     say(f"wrote {n} files in {args.c}")
     # the result line on stdout (--quiet silences the progress on stderr only)

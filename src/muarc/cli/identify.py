@@ -63,20 +63,14 @@ def _figures(folder: Path, res, rec) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     from muarc.ident.from_data import identify_from_data
-    from muarc.io import (
-        ModelFile,
-        check_output_dir,
-        check_output_file,
-        provenance,
-        read_time_record,
-        save_model,
-        staged_output_dir,
-    )
+    from muarc.io import ModelFile, provenance, read_time_record, save_model
+    from muarc.outputs import check_output_dir, check_output_file, output_folder
 
     say = Say("identify", args.quiet)
-    check_output_file(args.out, args.force)
+    check_output_file(args.out, force=args.force)
+    plan = None
     if args.figures:
-        check_output_dir(args.figures, args.force)
+        plan = check_output_dir(args.figures, force=args.force, kind="identify-figures")
     frf = _read_data(args.data, args, say)
     rec = None
     if args.record:
@@ -128,10 +122,14 @@ def run(args: argparse.Namespace) -> int:
                    provenance=provenance(tuple(inputs)))  # fmt: skip
     figs = []
     if args.figures:
-        with staged_output_dir(args.figures, args.force) as tmp:
-            figs = _figures(Path(tmp), res, rec)
+        # the model file is written last inside the staged folder: on an error neither is left
+        with output_folder(args.figures, force=args.force, kind="identify-figures",
+                           plan=plan) as out:  # fmt: skip
+            figs = _figures(out.path, res, rec)
+            save_model(args.out, mf, force=args.force)
         figs = [str(Path(args.figures) / Path(f).name) for f in figs]
-    save_model(args.out, mf, force=args.force)
+    else:
+        save_model(args.out, mf, force=args.force)
     say(f"wrote {args.out}" + (f" and {len(figs)} figure(s) in {args.figures}" if figs else ""))
     # the result line on stdout (--quiet silences the progress on stderr only)
     print(f"fit {res.fit_percent:.2f} % over {res.band[0]:.4g} ... {res.band[1]:.4g} rad/s; "

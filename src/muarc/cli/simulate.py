@@ -65,8 +65,9 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from muarc.design.controller_file import read_controller
-    from muarc.io import check_output_dir, load_model, staged_output_dir
+    from muarc.io import load_model
     from muarc.metrics import tracking_metrics
+    from muarc.outputs import check_output_dir, output_folder
     from muarc.studies.chen2013.cases import paper_trajectory
 
     say = Say("simulate", args.quiet)
@@ -74,8 +75,7 @@ def run(args: argparse.Namespace) -> int:
         from muarc.errors import MuarcInputError
 
         raise MuarcInputError("give --twin [PARAMS.toml]: the digital twin is the only plant")
-    if args.out:
-        check_output_dir(args.out, args.force)
+    plan = check_output_dir(args.out, force=args.force, kind="simulate") if args.out else None
     kf = load_model(args.controller, kind="controller")
     twin = _twin(args.twin)
     c = read_controller(kf)
@@ -117,7 +117,8 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         from muarc.report.figures import plot_tracking
 
-        with staged_output_dir(args.out, args.force) as tmp:
+        with output_folder(args.out, force=args.force, kind="simulate", plan=plan) as out:
+            tmp = out.path
             (Path(tmp) / "metrics.json").write_text(json.dumps(
                 {"runtime": args.runtime, "speed": args.speed, "duration_s": args.duration,
                  "final_window_s": fw, "Ts": Ts, **{k: float(v) for k, v in m.items()}},

@@ -7,6 +7,7 @@ callers can catch either.
 from __future__ import annotations
 
 from muarc.errors import MuarcError
+from muarc.outputs import OutputExistsError  # one safe-output mechanism: muarc.outputs
 
 __all__ = ["DataFileError", "IOFormatError", "ModelFileError", "OutputExistsError"]
 
@@ -22,7 +23,3 @@ class DataFileError(IOFormatError, ValueError):
 
 class ModelFileError(IOFormatError, ValueError):
     """A model/controller JSON file is corrupt, of another format version, or incomplete."""
-
-
-class OutputExistsError(IOFormatError, FileExistsError):
-    """An output file or folder exists already and ``force`` was not given."""

@@ -54,7 +54,7 @@ import numpy as np
 
 from muarc.io._table import Table, read_table, write_csv_text
 from muarc.io.errors import DataFileError
-from muarc.io.safe_output import write_bytes_atomic, write_text_atomic
+from muarc.outputs import write_file
 
 __all__ = ["FREQUENCY_COLUMNS", "FRFData", "RESPONSE_COLUMNS", "as_frf_data", "read_frf",
            "write_frf"]  # fmt: skip
@@ -319,6 +319,6 @@ def write_frf(path: str | os.PathLike, data: FRFData, *, force: bool = False) ->
 
         buf = io.BytesIO()
         np.savez(buf, **cols)
-        return write_bytes_atomic(p, buf.getvalue(), force)
+        return write_file(p, buf.getvalue(), force=force)
     comments = (f"FRF written by muarc from {data.source}",) if data.source else ()
-    return write_text_atomic(p, write_csv_text(cols, comments), force)
+    return write_file(p, write_csv_text(cols, comments), force=force)

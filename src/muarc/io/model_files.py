@@ -61,7 +61,7 @@ import control as ct
 import numpy as np
 
 from muarc.io.errors import ModelFileError
-from muarc.io.safe_output import write_text_atomic
+from muarc.outputs import write_file
 
 __all__ = [
     "FORMAT_NAME",
@@ -312,7 +312,7 @@ def save_model(path: str | os.PathLike, model: ModelFile, *, force: bool = False
         "provenance": _jsonable(dict(model.provenance)),
     }
     text = json.dumps(doc, indent=1, allow_nan=False) + "\n"
-    return write_text_atomic(path, text, force)
+    return write_file(path, text, force=force)
 
 
 def load_model(path: str | os.PathLike, kind: str | None = None) -> ModelFile:

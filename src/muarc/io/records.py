@@ -39,7 +39,7 @@ import numpy as np
 
 from muarc.io._table import Table, read_table, write_csv_text
 from muarc.io.errors import DataFileError
-from muarc.io.safe_output import write_bytes_atomic, write_text_atomic
+from muarc.outputs import write_file
 
 __all__ = ["POSITION_COLUMNS", "TimeRecord", "read_time_record", "write_time_record"]
 
@@ -210,8 +210,8 @@ def write_time_record(path: str | os.PathLike, rec: TimeRecord, *, force: bool =
         buf = io.BytesIO()
         extra = {} if rec.period is None else {"period": np.int64(rec.period)}
         np.savez(buf, fs_hz=np.float64(rec.fs), **cols, **extra)
-        return write_bytes_atomic(p, buf.getvalue(), force)
+        return write_file(p, buf.getvalue(), force=force)
     comments = [f"fs_hz = {rec.fs!r}"]
     if rec.period is not None:
         comments.append(f"period = {rec.period}")
-    return write_text_atomic(p, write_csv_text(cols, tuple(comments)), force)
+    return write_file(p, write_csv_text(cols, tuple(comments)), force=force)
