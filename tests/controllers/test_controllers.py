@@ -12,21 +12,12 @@ from muarc.controllers import (
     LoopController,
     SamplingPeriodError,
     UnstableControllerError,
-    cascade_realization,
     pid_controller,
 )
 from muarc.studies.chen2013 import c1_controller, c2_controller, paper
 from muarc.studies.chen2013.twin import default_twin
 
 TS = 1.0 / paper.SAMPLE_RATE_HZ
-
-
-def test_cascade_realization_matches_printed_k():
-    k = paper.K_paper()
-    ss = cascade_realization(k)
-    assert ss.nstates == 9
-    w = np.logspace(-1, 4.5, 60)
-    np.testing.assert_allclose(ss(1j * w), k(1j * w), rtol=1e-9)
 
 
 @pytest.mark.parametrize(
@@ -124,8 +115,6 @@ _TWO = EstimatorSettings(theta_min=(0.0, -1.0), theta_max=(1.0, 1.0), alpha=0.0,
         (lambda: DiscreteLTI.from_continuous(ct.c2d(ct.tf([1.0], [1.0, 1.0]), TS), TS),
          SamplingPeriodError, r"expected a continuous-time controller \(dt = 0\), got a "
          r"discrete-time one with dt = 0.0002: use DiscreteLTI.from_discrete"),
-        (lambda: cascade_realization(ct.c2d(ct.tf([1.0], [1.0, 1.0]), TS)),
-         SamplingPeriodError, "expects a continuous-time system"),
         (lambda: DiscreteLTI.from_discrete(ct.ss(-np.eye(2), np.eye(2), np.eye(2),
                                                  np.zeros((2, 2)), TS)),
          ControllerInputError, "sys must be SISO"),

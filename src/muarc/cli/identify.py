@@ -90,14 +90,14 @@ def run(args: argparse.Namespace) -> int:
     if res.full is not res.nominal:
         systems["full"] = res.full
         desc["full"] = "nominal times the high-frequency factor: G1 G2 G3"
-    from muarc.io.realization import tf_realization, zpk_realization
+    from muarc.controllers.realization import cascade_realization, zpk_realization
 
     if res.high is not None:
         hf = res.stage.high
         systems["high"] = zpk_realization(hf.zeros, hf.poles, hf.gain)
         desc["high"] = "high-frequency factor G3 (DC gain 1)"
     if res.weight is not None:
-        systems["wunc"] = tf_realization(res.weight.tf)
+        systems["wunc"] = cascade_realization(res.weight.tf)
         desc["wunc"] = "data-driven multiplicative uncertainty weight about 'nominal'"
     if res.rigid is not None and res.stage is not None:
         import control as ct

@@ -6,7 +6,8 @@ error with the sign of a reference error, ``r - y = -e`` (``e = y - yd``), to
 convention.
 
 Realisation: a continuous transfer function is first realised as a cascade of
-first- and second-order sections built from its poles and zeros (the expanded
+first- and second-order sections built from its poles and zeros
+(:func:`muarc.controllers.realization.cascade_realization`; the expanded
 polynomials of eq. 20 have coefficients up to 1e27, badly conditioned for a
 companion form), then discretised by Tustin (optionally prewarped) or ZOH.
 The discrete poles are checked against the exact pole map; a mismatch or a
@@ -22,47 +23,15 @@ from dataclasses import dataclass, field
 import control as ct
 import numpy as np
 
-from muarc.errors import MuarcError, MuarcInputError, MuarcTypeError
+from muarc.controllers.errors import (
+    ControllerInputError,
+    ControllerTypeError,
+    SamplingPeriodError,
+    UnstableControllerError,
+)
+from muarc.controllers.realization import _siso_model, cascade_realization
 
-__all__ = [
-    "ControllerInputError",
-    "ControllerTypeError",
-    "DiscreteLTI",
-    "SamplingPeriodError",
-    "UnstableControllerError",
-    "cascade_realization",
-]
-
-
-class UnstableControllerError(MuarcError, ValueError):
-    """The controller realisation is unstable or numerically wrong."""
-
-
-class SamplingPeriodError(MuarcError, ValueError):
-    """The sampling period is not a finite positive number, or time bases do not match."""
-
-
-class ControllerInputError(MuarcInputError):
-    """A controller has the wrong shape (not SISO) or impossible entries."""
-
-
-class ControllerTypeError(MuarcTypeError):
-    """A controller is not a python-control model (or a DiscreteLTI where one is accepted)."""
-
-
-def _siso_model(sys: object, name: str) -> ct.StateSpace | ct.TransferFunction:
-    """``sys`` checked to be a SISO python-control TF or SS (message names ``name``)."""
-    if not isinstance(sys, (ct.TransferFunction, ct.StateSpace)):
-        raise ControllerTypeError(
-            f"{name} must be a python-control TransferFunction or StateSpace, got "
-            f"{type(sys).__name__}"
-        )
-    if sys.ninputs != 1 or sys.noutputs != 1:
-        raise ControllerInputError(
-            f"{name} must be SISO (one input w = yd - y, one output u_fb), got "
-            f"{sys.noutputs} outputs x {sys.ninputs} inputs"
-        )
-    return sys
+__all__ = ["DiscreteLTI"]
 
 
 def _lti_key(sys: ct.StateSpace | ct.TransferFunction) -> tuple:
@@ -86,62 +55,6 @@ def _check_ts(Ts: float) -> float:
     ):
         raise SamplingPeriodError(f"Ts must be a finite number > 0 (s), got {Ts!r}")
     return float(Ts)
-
-
-def _pair(roots: np.ndarray, tol: float = 1e-9) -> list[np.ndarray]:
-    """Group roots into real singles and conjugate pairs as monic polynomials."""
-    roots = list(np.asarray(roots, dtype=complex))
-    polys = []
-    while roots:
-        r = roots.pop(0)
-        if abs(r.imag) <= tol * max(1.0, abs(r)):
-            polys.append(np.array([1.0, -r.real]))
-            continue
-        j = int(np.argmin([abs(c - np.conj(r)) for c in roots]))
-        roots.pop(j)
-        polys.append(np.array([1.0, -2 * r.real, abs(r) ** 2]))
-    return polys
-
-
-def cascade_realization(sys: ct.TransferFunction) -> ct.StateSpace:
-    """SISO continuous TF -> well-conditioned state space (series of sections)."""
-    _siso_model(sys, "sys")
-    if sys.isdtime(strict=True):
-        raise SamplingPeriodError(
-            f"cascade_realization expects a continuous-time system, got dt = {sys.dt!r}"
-        )
-    tf = ct.tf(sys)
-    num = np.trim_zeros(np.atleast_1d(np.squeeze(tf.num[0][0])), "f")
-    den = np.trim_zeros(np.atleast_1d(np.squeeze(tf.den[0][0])), "f")
-    if len(num) > len(den):
-        raise UnstableControllerError(f"controller must be proper, got num degree {len(num) - 1}"
-                                      f" > den degree {len(den) - 1}")  # fmt: skip
-    gain = num[0] / den[0]
-    zs = sorted(_pair(np.roots(num)), key=len) if len(num) > 1 else []
-    ps = sorted(_pair(np.roots(den)), key=len) if len(den) > 1 else []
-    # pair second-order numerators with second-order denominators where possible
-    sections = []
-    ps2 = [p for p in ps if len(p) == 3]
-    ps1 = [p for p in ps if len(p) == 2]
-    zs2 = [z for z in zs if len(z) == 3]
-    zs1 = [z for z in zs if len(z) == 2]
-    for p in ps2:
-        z = zs2.pop() if zs2 else (np.polymul(zs1.pop(), zs1.pop()) if len(zs1) >= 2 else
-                                   (zs1.pop() if zs1 else np.array([1.0])))  # fmt: skip
-        sections.append((z, p))
-    for p in ps1:
-        z = zs1.pop() if zs1 else np.array([1.0])
-        sections.append((z, p))
-    leftover = zs2 + zs1
-    if leftover:
-        raise UnstableControllerError("controller realisation failed: improper section")
-    out = ct.ss([], [], [], [[gain]]) if not sections else None
-    for z, p in sections:
-        sec = ct.ss(ct.tf(z, p))
-        out = sec if out is None else ct.series(out, sec)
-    if sections:
-        out = ct.ss(out.A, out.B * gain, out.C, out.D * gain)
-    return out
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from muarc.adaptive.estimator import EstimatorSettings
-from muarc.controllers.discrete import ControllerInputError, ControllerTypeError, DiscreteLTI
+from muarc.controllers.discrete import DiscreteLTI
+from muarc.controllers.errors import ControllerInputError, ControllerTypeError
 
 __all__ = ["LoopController"]
 

@@ -371,9 +371,9 @@ class DataIdentification:
 
 
 def _ss(sys: ct.LTI) -> ct.StateSpace:
-    from muarc.io.realization import tf_realization
+    from muarc.controllers.realization import cascade_realization
 
-    return tf_realization(sys)
+    return cascade_realization(sys)
 
 
 def identify_from_data(
@@ -488,7 +488,7 @@ def identify_from_data(
             omega_min=band[0], omega_max=band[1], g3_orders=high_orders, n_modes=n_modes,
             lag=lag, bands=bands,
         )  # fmt: skip
-        from muarc.io.realization import zpk_realization
+        from muarc.controllers.realization import zpk_realization
 
         # from the fitted roots (the expanded polynomials lose digits)
         nominal = zpk_realization(stage.low.zeros, stage.low.poles, stage.low.gain)

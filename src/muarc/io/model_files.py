@@ -210,9 +210,9 @@ def system_from_dict(d: Mapping, src: str = "system") -> ct.StateSpace:
             )
         tf = ct.tf(num if num.size else [0.0], den, dt_arg)
         if dt_arg == 0:
-            from muarc.io.realization import tf_realization
+            from muarc.controllers.realization import cascade_realization
 
-            return tf_realization(tf)
+            return cascade_realization(tf)  # improper entries were refused above
         return ct.ss(tf)
     missing = [k for k in ("A", "B", "C", "D") if k not in d]
     if missing:

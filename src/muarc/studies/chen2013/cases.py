@@ -18,7 +18,8 @@ import control as ct
 import numpy as np
 
 from muarc.adaptive.estimator import EstimatorSettings
-from muarc.controllers.discrete import DiscreteLTI, SamplingPeriodError
+from muarc.controllers.discrete import DiscreteLTI
+from muarc.controllers.errors import SamplingPeriodError
 from muarc.controllers.loop import LoopController
 from muarc.errors import MuarcInputError, MuarcTypeError
 from muarc.plant.twin import DigitalTwin
