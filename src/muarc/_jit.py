@@ -34,6 +34,8 @@ from collections.abc import Callable
 from functools import cache
 from typing import Any
 
+from muarc.errors import MuarcTypeError
+
 __all__ = [
     "NUMBA_MIN_VERSION",
     "SlowKernelWarning",
@@ -131,7 +133,7 @@ def pure(fn: Callable) -> Callable:
     """
     f = fn.py_func if _is_dispatcher(fn) else fn
     if not isinstance(f, types.FunctionType):
-        raise TypeError(f"pure() needs a Python function or a numba kernel, got {fn!r}")
+        raise MuarcTypeError(f"pure() needs a Python function or a numba kernel, got {fn!r}")
     glb = dict(f.__globals__)
     for name in f.__code__.co_names:
         obj = glb.get(name)

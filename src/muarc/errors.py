@@ -18,7 +18,7 @@ True
 
 from __future__ import annotations
 
-__all__ = ["MuarcError", "MuarcInputError", "MuarcTypeError"]
+__all__ = ["MuarcError", "MuarcFileNotFoundError", "MuarcInputError", "MuarcTypeError"]
 
 
 class MuarcError(Exception):
@@ -31,3 +31,7 @@ class MuarcInputError(MuarcError, ValueError):
 
 class MuarcTypeError(MuarcError, TypeError):
     """An argument has the wrong type."""
+
+
+class MuarcFileNotFoundError(MuarcError, FileNotFoundError):
+    """A file named by the user does not exist."""

@@ -12,6 +12,8 @@ import os
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from muarc.errors import MuarcTypeError
+
 __all__ = ["strict_json"]
 
 
@@ -76,10 +78,10 @@ def strict_json(
         if isinstance(o, os.PathLike):
             return os.fspath(o)
         if isinstance(o, complex):
-            raise TypeError(f"{key}: complex values are not JSON, got {o!r}")
+            raise MuarcTypeError(f"{key}: complex values are not JSON, got {o!r}")
         if default is not None:
             return walk(default(o), key)
-        raise TypeError(f"{key}: not JSON serialisable: {type(o).__name__}")
+        raise MuarcTypeError(f"{key}: not JSON serialisable: {type(o).__name__}")
 
     clean = walk(obj, "")
     return json.dumps(clean, indent=indent, allow_nan=False), nulls

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from pathlib import Path
 
 from muarc.cli._common import Say, add_output_flags, positive
 

@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 from muarc.cli._common import Say, add_output_flags, positive
+from muarc.errors import MuarcFileNotFoundError
 
 
 def _twin(params: str | None):
@@ -22,7 +23,7 @@ def _twin(params: str | None):
         return default_twin()
     p = Path(params)
     if not p.exists():
-        raise FileNotFoundError(f"twin parameter file {params!r} does not exist")
+        raise MuarcFileNotFoundError(f"twin parameter file {params!r} does not exist")
     try:
         raw = tomllib.loads(p.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
@@ -48,7 +49,7 @@ def _compiled_step(c, c_dir: str | None, say):
     if c_dir:
         srcs = sorted(Path(c_dir).glob("*.c"))
         if not srcs:
-            raise FileNotFoundError(f"no .c files in {c_dir!r}")
+            raise MuarcFileNotFoundError(f"no .c files in {c_dir!r}")
         prefix = srcs[0].name.split("_ss")[0].split("_sos")[0].split("_ctrl")[0]
     else:
         prefix = "muarc_K"

@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from muarc.controllers.discrete import DiscreteLTI, _check_ts
+from muarc.errors import MuarcInputError
 
 __all__ = ["pid_controller"]
 
@@ -47,14 +48,14 @@ def pid_controller(
     Ts = _check_ts(Ts)
     for name, v in (("kp", kp), ("ki", ki), ("kd", kd)):
         if not (math.isfinite(v) and v >= 0):
-            raise ValueError(f"PID gain {name} must be finite and >= 0, got {v!r}")
+            raise MuarcInputError(f"PID gain {name} must be finite and >= 0, got {v!r}")
     tau_d = Ts if tau_d is None else float(tau_d)
     if not (math.isfinite(tau_d) and tau_d >= 0):
-        raise ValueError(f"tau_d must be finite and >= 0, got {tau_d!r}")
+        raise MuarcInputError(f"tau_d must be finite and >= 0, got {tau_d!r}")
     if t_track is None:
         t_track = math.sqrt(kd / ki) if ki > 0 and kd > 0 else 0.02
     if not t_track > 0:
-        raise ValueError(f"t_track must be > 0, got {t_track!r}")
+        raise MuarcInputError(f"t_track must be > 0, got {t_track!r}")
     a = tau_d / (tau_d + Ts)
     b = kd / (tau_d + Ts)
     A = np.array([[1.0, 0.0, 0.0], [0.0, a, -b], [0.0, 0.0, 0.0]])

@@ -43,6 +43,7 @@ import control as ct
 import numpy as np
 
 from muarc.design.errors import WeightSpecError
+from muarc.errors import MuarcFileNotFoundError
 
 __all__ = [
     "STRUCTURES",
@@ -111,7 +112,7 @@ def read_weight_file(path: str | os.PathLike | None) -> tuple[dict, str]:
     p = default_weights_path() if path is None else Path(path)
     name = str(p) if path is not None else "default weights (paper Fig. 3, eq. 19)"
     if not p.exists():
-        raise FileNotFoundError(f"weight file {str(p)!r} does not exist")
+        raise MuarcFileNotFoundError(f"weight file {str(p)!r} does not exist")
     try:
         raw = tomllib.loads(p.read_text(encoding="utf-8"))
     except UnicodeDecodeError:

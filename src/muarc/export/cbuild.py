@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from muarc.errors import MuarcInputError
 from muarc.export.errors import CompilerNotFoundError
 
 __all__ = ["CompiledController", "compile_shared", "find_compiler"]
@@ -168,7 +169,7 @@ class CompiledController:
         arrs = [np.ascontiguousarray(a, dtype=np.float64) for a in (ym, yd, vd, ad)]
         n = arrs[0].size
         if any(a.size != n for a in arrs):
-            raise ValueError("ym, yd, vd, ad must have equal lengths")
+            raise MuarcInputError("ym, yd, vd, ad must have equal lengths")
         u = np.empty(n)
         self._f["ctrl_run"](self._state["ctrl"], *(a.ctypes.data_as(_PD) for a in arrs),
                             u.ctypes.data_as(_PD), n)  # fmt: skip

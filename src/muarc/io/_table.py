@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from muarc.errors import MuarcFileNotFoundError
 from muarc.io.errors import DataFileError
 
 _META = re.compile(r"^#\s*([A-Za-z_][A-Za-z0-9_]*)\s*[:=]\s*(\S.*?)\s*$")
@@ -171,7 +172,7 @@ def read_table(path: str | os.PathLike) -> Table:
     """CSV or NPZ by the file name (``.npz``: NumPy archive, anything else: CSV text)."""
     p = Path(path)
     if not p.exists():
-        raise FileNotFoundError(f"data file {str(p)!r} does not exist")
+        raise MuarcFileNotFoundError(f"data file {str(p)!r} does not exist")
     if p.suffix.lower() == ".npz":
         return read_npz_table(p)
     return read_csv_table(p)

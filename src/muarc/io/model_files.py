@@ -60,6 +60,7 @@ from pathlib import Path
 import control as ct
 import numpy as np
 
+from muarc.errors import MuarcFileNotFoundError
 from muarc.io.errors import ModelFileError
 from muarc.outputs import write_file
 
@@ -338,7 +339,7 @@ def load_model(path: str | os.PathLike, kind: str | None = None) -> ModelFile:
     p = Path(path)
     src = str(p)
     if not p.exists():
-        raise FileNotFoundError(f"model file {src!r} does not exist")
+        raise MuarcFileNotFoundError(f"model file {src!r} does not exist")
     try:
         doc = json.loads(p.read_text(encoding="utf-8"))
     except UnicodeDecodeError:

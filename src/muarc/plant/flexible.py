@@ -28,6 +28,8 @@ import control as ct
 import numpy as np
 from scipy.optimize import least_squares
 
+from muarc.errors import MuarcInputError
+
 __all__ = [
     "StageParameters",
     "closed_form_tf",
@@ -76,14 +78,16 @@ class StageParameters:
         for f in fields(self):
             v = getattr(self, f.name)
             if not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f"StageParameters.{f.name} must be a finite number, got {v!r}")
+                raise MuarcInputError(
+                    f"StageParameters.{f.name} must be a finite number, got {v!r}"
+                )
             positive = f.name in ("M", "J", "l1", "kf")
             if positive and v <= 0:
-                raise ValueError(f"StageParameters.{f.name} must be > 0, got {v!r}")
+                raise MuarcInputError(f"StageParameters.{f.name} must be > 0, got {v!r}")
             if not positive and v < 0:
-                raise ValueError(f"StageParameters.{f.name} must be >= 0, got {v!r}")
+                raise MuarcInputError(f"StageParameters.{f.name} must be >= 0, got {v!r}")
         if self.b1 + self.b2 <= 0:
-            raise ValueError("StageParameters: b1 + b2 must be > 0 (no bearing contact)")
+            raise MuarcInputError("StageParameters: b1 + b2 must be > 0 (no bearing contact)")
 
     @property
     def K(self) -> float:
@@ -147,11 +151,11 @@ def closed_form_tf(p: StageParameters) -> ct.TransferFunction:
     (J s^2 + B2 l l2 s + K)`` with ``B = B1 + B2``.
     """
     if not math.isclose(p.B1 * p.l1, p.B2 * p.l2, rel_tol=1e-9, abs_tol=1e-15):
-        raise ValueError(
+        raise MuarcInputError(
             f"closed form needs B1*l1 == B2*l2, got {p.B1 * p.l1:.6g} != {p.B2 * p.l2:.6g}"
         )
     if p.c_alpha != 0.0:
-        raise ValueError(f"closed form needs c_alpha == 0, got {p.c_alpha!r}")
+        raise MuarcInputError(f"closed form needs c_alpha == 0, got {p.c_alpha!r}")
     g1 = ct.tf([1.0], [p.M, p.B1 + p.B2, 0.0])
     g2 = ct.tf(
         [p.J + p.M * p.l1**2, p.B2 * p.l**2, p.K],

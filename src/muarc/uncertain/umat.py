@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from muarc.errors import MuarcTypeError
 from muarc.uncertain import kinds
 from muarc.uncertain.atoms import Atom, LTIDynamics
 from muarc.uncertain.errors import UncertainDimensionError, UncertainTypeError
@@ -277,7 +278,7 @@ class UMat(UncertainBase):
         return UMat(select(self._r, np.atleast_1d(rows), np.atleast_1d(cols)), self._blocks)
 
     def __len__(self) -> int:  # pragma: no cover - numpy must treat UMat as a scalar
-        raise TypeError("UMat has no len(); use .shape")
+        raise MuarcTypeError("UMat has no len(); use .shape")
 
     __iter__ = None  # not iterable: numpy stores a UMat as one object
 

@@ -18,6 +18,7 @@ from typing import Any
 import control as ct
 import numpy as np
 
+from muarc.errors import MuarcTypeError
 from muarc.uncertain import kinds
 from muarc.uncertain.errors import UncertainDimensionError, UncertainTypeError
 from muarc.uncertain.lft import Realization, append, connect, inverse, select
@@ -259,7 +260,7 @@ class USS(UncertainBase):
         )
 
     def __len__(self) -> int:  # pragma: no cover - numpy must treat USS as a scalar
-        raise TypeError("USS has no len(); use .shape")
+        raise MuarcTypeError("USS has no len(); use .shape")
 
     __iter__ = None
 

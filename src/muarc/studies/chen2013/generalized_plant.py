@@ -22,6 +22,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from muarc.design.plants import fig3_generalized_plant
+from muarc.errors import MuarcInputError
 from muarc.robust.genplant import GeneralizedPlant
 from muarc.studies.chen2013 import paper
 
@@ -51,7 +52,9 @@ def _scale(units: str) -> float:
     try:
         return UNIT_SCALE[units]
     except KeyError:
-        raise ValueError(f"units must be one of {sorted(UNIT_SCALE)}, got {units!r}") from None
+        raise MuarcInputError(
+            f"units must be one of {sorted(UNIT_SCALE)}, got {units!r}"
+        ) from None
 
 
 def paper_generalized_plant(
@@ -98,7 +101,7 @@ def paper_weights(overrides: Mapping | None = None) -> dict:
     if overrides is not None:
         unknown = set(overrides) - set(w)
         if unknown:
-            raise ValueError(f"unknown weight names {sorted(unknown)}; expected {sorted(w)}")
+            raise MuarcInputError(f"unknown weight names {sorted(unknown)}; expected {sorted(w)}")
         w.update(overrides)
     return w
 
