@@ -74,12 +74,53 @@ class EstimatorSettingsError(MuarcError, ValueError):
 
 
 def sf(v: np.ndarray | float, beta: float) -> np.ndarray:
-    """Smooth Coulomb shape ``Sf(v) = arctan(beta v)`` of eq. (1)."""
+    """Smooth Coulomb shape ``Sf(v) = arctan(beta v)`` of eq. (1).
+
+    Parameters
+    ----------
+    v : float or array_like
+        Velocity (m/s).
+    beta : float
+        Sharpness of the arctan (s/m).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``arctan(beta v)`` (dimensionless, in ``(-pi/2, pi/2)``), same shape as ``v``.
+
+    Examples
+    --------
+    >>> sf([0.0, 0.01, 1.0], 80.0).round(3).tolist()
+    [0.0, 0.675, 1.558]
+    """
     return np.arctan(beta * np.asarray(v, dtype=float))
 
 
 def regressor(acc: np.ndarray, vel: np.ndarray, beta: float) -> np.ndarray:
-    """Regressor ``phi = [-a, -v, -Sf(v), 1]`` of eq. (8), shape ``(..., 4)``."""
+    """Regressor ``phi = [-a, -v, -Sf(v), 1]`` of eq. (8), shape ``(..., 4)``.
+
+    Parameters
+    ----------
+    acc : float or array_like
+        Acceleration (m/s^2).
+    vel : float or array_like
+        Velocity (m/s), broadcast against ``acc``.
+    beta : float
+        Sharpness of ``Sf(v) = arctan(beta v)`` (s/m).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``broadcast(acc, vel).shape + (4,)``; ``phi' theta`` with
+        ``theta = [M, B, Af, Fdis]`` is minus the model force of eq. (8) (input units).
+
+    Examples
+    --------
+    >>> regressor(2.0, 0.5, 80.0).round(3).tolist()
+    [-2.0, -0.5, -1.546, 1.0]
+    >>> regressor(np.zeros(5), np.zeros(5), 80.0).shape
+    (5, 4)
+    """
     acc, vel = np.broadcast_arrays(np.asarray(acc, float), np.asarray(vel, float))
     return np.stack([-acc, -vel, -sf(vel, beta), np.ones_like(acc)], axis=-1)
 
@@ -412,10 +453,26 @@ def filter_matrices(tau_f: float, Ts: float) -> dict[str, np.ndarray]:
     and ``[Hf y, s Hf y, s^2 Hf y](t_k) = C @ [z_k, y_k]``.  The FOH form avoids the
     half-sample shift that a ZOH model of ``y`` would put into ``s^2 Hf y``.
 
+    Parameters
+    ----------
+    tau_f : float
+        Time constant of the filter (s).
+    Ts : float
+        Sampling period (s).
+
     Returns
     -------
     dict
         ``Phi`` (2, 2), ``G``, ``Ga``, ``Gb`` (2,), ``C`` (3, 3).
+
+    Examples
+    --------
+    A constant position ``y = 1`` settles at ``[Hf y, s Hf y, s^2 Hf y] = [1, 0, 0]``:
+
+    >>> f = filter_matrices(0.004, 1e-4)
+    >>> z = np.linalg.solve(np.eye(2) - f["Phi"], f["Ga"] + f["Gb"])  # steady state
+    >>> bool(np.allclose(f["C"] @ np.r_[z, 1.0], [1.0, 0.0, 0.0]))
+    True
     """
     from scipy.linalg import expm
 

@@ -137,6 +137,34 @@ def read_controller(
     ``K_discrete`` is used when present (and ``sample_rate_hz`` is None or equal to
     its rate); otherwise ``K`` is discretised at ``sample_rate_hz`` (default: the
     rate of the design summary).
+
+    Parameters
+    ----------
+    mf : ModelFile
+        A ``kind = "controller"`` file.
+    sample_rate_hz : float, optional
+        Sampling rate (Hz).
+    method : str
+        Discretisation method of ``K`` (``"tustin"``, ...).
+
+    Returns
+    -------
+    LoadedController
+
+    Raises
+    ------
+    ModelFileError
+        Not a controller file, no (SISO) controller, no sampling rate, bad ``u_max``
+        or feedforward.
+
+    Examples
+    --------
+    >>> from muarc.io import ModelFile
+    >>> mf = ModelFile(kind="controller", name="P", systems={"K": ct.ss([], [], [], [[2.0]])},
+    ...                data={"controller": {"u_max": 5.0}})
+    >>> c = read_controller(mf, sample_rate_hz=5000.0)
+    >>> c.discrete.Ts, c.u_max  # s, input units
+    (0.0002, 5.0)
     """
     if mf.kind != "controller":
         raise ModelFileError(f"{mf.path or 'model'}: expected a controller file, found a "

@@ -67,7 +67,29 @@ class Feedforward:
 
 
 def feedforward_from_dict(d: Mapping) -> Feedforward:
-    """Inverse of :meth:`Feedforward.to_dict` (errors name the field)."""
+    """Inverse of :meth:`Feedforward.to_dict` (errors name the field).
+
+    Parameters
+    ----------
+    d : mapping
+        ``{"settings": {...}, "beta": float (s/m), "adaptive": bool, "note": str}``.
+
+    Returns
+    -------
+    Feedforward
+
+    Raises
+    ------
+    WeightSpecError
+        A key is missing or a value has the wrong type.
+
+    Examples
+    --------
+    >>> from muarc.design import load_weights
+    >>> ff = feedforward_settings(load_weights(None, require_model=False).feedforward, beta=80.0)
+    >>> feedforward_from_dict(ff.to_dict()) == ff
+    True
+    """
     try:
         s = d["settings"]
         st = EstimatorSettings(
@@ -103,10 +125,23 @@ def feedforward_settings(table: Mapping, estimate: Mapping | None = None,
     beta : float, optional
         Overrides ``beta`` (s/m).
 
+    Returns
+    -------
+    Feedforward
+        Estimator settings (``theta = [M, B, Af, Fdis]`` in input units per m/s^2, per
+        m/s, input units, input units), ``beta`` (s/m) and the mode.
+
     Raises
     ------
     WeightSpecError
         Missing keys, a missing ``beta``, or settings the estimator rejects.
+
+    Examples
+    --------
+    >>> from muarc.design import load_weights
+    >>> ff = feedforward_settings(load_weights(None, require_model=False).feedforward, beta=80.0)
+    >>> ff.adaptive, ff.beta, ff.note
+    (True, 80.0, 'settings as given')
     """
     unknown = sorted(set(table) - set(_KEYS))
     if unknown:

@@ -160,6 +160,30 @@ def mixsyn_generalized_plant(
 
     Without ``W3`` a negligible constant 1e-8 stands in (robust stability is
     then not constrained by the design).
+
+    Parameters
+    ----------
+    G : control LTI
+        Nominal plant, input ``u`` to position (m).
+    weights : mapping
+        ``W1`` (on S), ``W2`` (on KS, per input unit) and optionally ``W3`` (on T).
+    units : {"m", "mm", "um"}
+        Unit of the measurement ``y`` (the controller's input unit).
+    perf_scale : float
+        rho multiplying the performance outputs ``[z_1, z_2]`` (-).
+
+    Returns
+    -------
+    GeneralizedPlant
+        inputs ``[w_unc, r, u]``, outputs ``[z_unc, z_1, z_2, y]``; 1 uncertainty
+        channel, 1 x 2 performance channels, nmeas = ncont = 1.
+
+    Examples
+    --------
+    >>> s = ct.tf("s")
+    >>> gp = mixsyn_generalized_plant(1 / (s * (s + 1)), {"W1": 0.5 / (s + 0.01), "W2": 0.1})
+    >>> gp.input_names, gp.output_names
+    (('w_unc', 'r', 'u'), ('z_unc', 'z_1', 'z_2', 'y'))
     """
     _need(weights, ("W1", "W2"), "mixsyn")
     se = unit_scale(units)

@@ -62,7 +62,19 @@ _TABLES = ("format_version", "structure", "weights", "design", "feedforward", "c
 
 
 def default_weights_path() -> Path:
-    """Path of the shipped default weights (the paper's Fig. 3 / eq. 19)."""
+    """Path of the shipped default weights (the paper's Fig. 3 / eq. 19).
+
+    Returns
+    -------
+    pathlib.Path
+        ``default_weights.toml`` next to this module.
+
+    Examples
+    --------
+    >>> p = default_weights_path()
+    >>> p.name, p.is_file()
+    ('default_weights.toml', True)
+    """
     return Path(__file__).with_name("default_weights.toml")
 
 
@@ -107,7 +119,33 @@ def _resp(sys: ct.LTI, omega: np.ndarray) -> np.ndarray:
 
 
 def read_weight_file(path: str | os.PathLike | None) -> tuple[dict, str]:
-    """Parse a weight TOML file (default file when ``path`` is None); returns (table, name)."""
+    """Parse a weight TOML file (default file when ``path`` is None); returns (table, name).
+
+    Parameters
+    ----------
+    path : path or None
+        TOML file; None for :func:`default_weights_path`.
+
+    Returns
+    -------
+    table : dict
+        The parsed TOML (not validated beyond the syntax).
+    name : str
+        The file name for messages (a description for the default file).
+
+    Raises
+    ------
+    FileNotFoundError
+        ``path`` does not exist.
+    WeightSpecError
+        Not UTF-8 or not valid TOML.
+
+    Examples
+    --------
+    >>> table, name = read_weight_file(None)
+    >>> table["structure"], table["design"]["rs_target"], name
+    ('fig3', 1.13, 'default weights (paper Fig. 3, eq. 19)')
+    """
     p = default_weights_path() if path is None else Path(path)
     name = str(p) if path is not None else "default weights (paper Fig. 3, eq. 19)"
     if not p.exists():
@@ -227,6 +265,26 @@ def load_weights(
         Model whose systems ``"model:..."`` and ``relative_error`` weights refer to.
     require_model : bool
         If False, weights that need a model are skipped (listed in ``notes``).
+
+    Returns
+    -------
+    WeightSet
+        The resolved weights (transfer functions in s, rad/s) and the file's tables.
+
+    Raises
+    ------
+    WeightSpecError
+        Unknown structure, missing or unknown weights, or an invalid weight or table.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> _ = Path("w.toml").write_text('structure = "mixsyn"\\n[weights]\\nW1 = 0.5\\nW2 = 0.1\\n')
+    >>> ws = load_weights("w.toml")
+    >>> ws.structure, sorted(ws.weights), float(ws.weights["W1"].dcgain())
+    ('mixsyn', ['W1', 'W2'], 0.5)
+    >>> load_weights(None, require_model=False).notes
+    ("weight 'wunc' needs a model file (skipped)",)
     """
     raw, src = read_weight_file(path)
     structure = raw.get("structure", "fig3")

@@ -42,7 +42,27 @@ __all__ = ["arc_header", "arc_source"]
 
 
 def arc_header(prefix: str, ff: Feedforward | None, u_max: float) -> str:
-    """Declarations of the feedforward, estimator and complete controller."""
+    """Declarations of the feedforward, estimator and complete controller.
+
+    Parameters
+    ----------
+    prefix : str
+        C identifier prefix (the same as the feedback's, see :func:`lti_header`).
+    ff : Feedforward or None
+        The feedforward; None for feedback only.
+    u_max : float
+        Input limit (input units); ``inf`` for none.
+
+    Returns
+    -------
+    str
+        C99 declarations.
+
+    Examples
+    --------
+    >>> print(arc_header("muarc_K", None, 50.0).splitlines()[2])
+    #define MUARC_K_U_MAX 50.0  /* input limit */
+    """
     P, U = prefix, prefix.upper()
     lim = _lit(u_max, False) if math.isfinite(u_max) else "HUGE_VAL"
     kind = "no feedforward" if ff is None else f"{'adaptive' if ff.adaptive else 'static'} ARC"
@@ -75,7 +95,31 @@ double {P}_ls_step(double theta[4], double gamma[16], const double phi[4], doubl
 
 
 def arc_source(prefix: str, ff: Feedforward | None, Ts: float, u_max: float) -> str:
-    """Definitions of the feedforward, estimator and complete controller."""
+    """Definitions of the feedforward, estimator and complete controller.
+
+    Parameters
+    ----------
+    prefix : str
+        C identifier prefix.
+    ff : Feedforward or None
+        The feedforward (settings compiled in); None for feedback only.
+    Ts : float
+        Sampling period (s) of the regressor filter.
+    u_max : float
+        Input limit (input units); the code reads the macro of :func:`arc_header`.
+
+    Returns
+    -------
+    str
+        C99 definitions.
+
+    Examples
+    --------
+    >>> from muarc.design import feedforward_settings, load_weights
+    >>> ff = feedforward_settings(load_weights(None, require_model=False).feedforward, beta=80.0)
+    >>> print(arc_source("muarc_K", ff, 2e-4, 50.0).splitlines()[0])
+    static const double muarc_K_BETA = 80.0;
+    """
     P = prefix
     lim = f"{prefix.upper()}_U_MAX"
     parts = []

@@ -78,7 +78,28 @@ def _arr2(name: str, m: np.ndarray, ty: str, fl: bool) -> str:
 
 
 def lti_header(prefix: str, K: DiscreteLTI, n_sos: int) -> str:
-    """Declarations of the state-space and section variants (part of the header)."""
+    """Declarations of the state-space and section variants (part of the header).
+
+    Parameters
+    ----------
+    prefix : str
+        C identifier prefix of every name (e.g. ``"muarc_K"``).
+    K : DiscreteLTI
+        The sampled controller (input ``yd - y`` in m).
+    n_sos : int
+        Number of second-order sections.
+
+    Returns
+    -------
+    str
+        C99 declarations.
+
+    Examples
+    --------
+    >>> K = DiscreteLTI([[0.5]], [1.0], [1.0], 2.0, 1e-3)
+    >>> print(lti_header("muarc_K", K, 1).splitlines()[2])
+    #define MUARC_K_TS 0.001  /* sampling period [s] */
+    """
     P, U = prefix, prefix.upper()
     n = max(K.n_states, 1)
     return f"""
@@ -205,7 +226,33 @@ void {S}_run({S}_state *s, const {ty} *w, {ty} *u, long n) {{
 
 
 def lti_source(prefix: str, K: DiscreteLTI, sos: np.ndarray, *, fl: bool, form: str) -> str:
-    """Definitions of one variant (``form`` "ss" or "sos", ``fl`` for float)."""
+    """Definitions of one variant (``form`` "ss" or "sos", ``fl`` for float).
+
+    Parameters
+    ----------
+    prefix : str
+        C identifier prefix.
+    K : DiscreteLTI
+        The sampled controller (for ``form="ss"``).
+    sos : numpy.ndarray
+        Second-order sections, shape (n, 6) (for ``form="sos"``, see
+        :func:`controller_sos`).
+    fl : bool
+        ``float`` instead of ``double`` (names get the suffix ``_f``).
+    form : {"ss", "sos"}
+
+    Returns
+    -------
+    str
+        C99 definitions.
+
+    Examples
+    --------
+    >>> K = DiscreteLTI([[0.5]], [1.0], [1.0], 2.0, 1e-3)
+    >>> src = lti_source("muarc_K", K, controller_sos(K), fl=False, form="ss")
+    >>> print(next(line for line in src.splitlines() if "_ss_D =" in line))
+    static const double muarc_K_ss_D = 2.0;
+    """
     if form == "ss":
         return _ss_source(prefix, K, fl)
     if form == "sos":

@@ -31,7 +31,20 @@ FLAGS = ("-std=c99", "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-Wall", "-
 
 
 def find_compiler() -> str | None:
-    """Path of the C compiler (``$CC``, ``cc``, ``gcc``, ``clang``) or None."""
+    """Path of the C compiler (``$CC``, ``cc``, ``gcc``, ``clang``) or None.
+
+    Returns
+    -------
+    str or None
+        Absolute path of the first candidate found on the ``PATH`` (``$CC`` alone when
+        it is set), None when there is none.
+
+    Examples
+    --------
+    >>> cc = find_compiler()
+    >>> cc is None or os.path.isabs(cc)
+    True
+    """
     cands = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
     for c in cands:
         path = shutil.which(c)

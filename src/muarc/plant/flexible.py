@@ -102,6 +102,11 @@ def mechanics_matrices(p: StageParameters) -> tuple[np.ndarray, ...]:
     State ``x = [yc, alpha, yc', alpha']``; ``x' = A x + b u + b f`` where ``f``
     is any extra force acting at the driven guideway (friction, disturbance).
 
+    Parameters
+    ----------
+    p : StageParameters
+        Physical parameters (SI units).
+
     Returns
     -------
     A : (4, 4) ndarray
@@ -111,6 +116,14 @@ def mechanics_matrices(p: StageParameters) -> tuple[np.ndarray, ...]:
         ``y = c_y @ x`` (position at the driven guideway, m).
     c_v : (4,) ndarray
         ``y' = c_v @ x`` (velocity at the driven guideway, m/s).
+
+    Examples
+    --------
+    >>> A, b, c_y, c_v = mechanics_matrices(StageParameters())
+    >>> A.shape, c_y.tolist()
+    ((4, 4), [1.0, 0.1, 0.0, 0.0])
+    >>> round(float(np.abs(np.linalg.eigvals(A)).max()), 1)  # resonance (rad/s)
+    381.7
     """
     l1, l2 = p.l1, p.l2
     c_y = np.array([1.0, l1, 0.0, 0.0])
@@ -127,7 +140,24 @@ def mechanics_matrices(p: StageParameters) -> tuple[np.ndarray, ...]:
 
 
 def state_space(p: StageParameters) -> ct.StateSpace:
-    """Transfer from force ``u`` (at the driven guideway) to position ``y`` (m)."""
+    """Transfer from force ``u`` (at the driven guideway) to position ``y`` (m).
+
+    Parameters
+    ----------
+    p : StageParameters
+        Physical parameters (SI units).
+
+    Returns
+    -------
+    control.StateSpace
+        SISO, 4 states ``[yc, alpha, yc', alpha']``, input ``u`` (N), output ``y`` (m).
+
+    Examples
+    --------
+    >>> G = state_space(StageParameters())
+    >>> G.nstates, round(abs(complex(G(10j))) * 1e3, 3)  # |G(j 10 rad/s)| in mm/N
+    (4, 16.363)
+    """
     A, b, c_y, _ = mechanics_matrices(p)
     return ct.ss(A, b[:, None], c_y[None, :], [[0.0]])
 
@@ -136,6 +166,22 @@ def resonances(p: StageParameters) -> tuple[float, float]:
     """Anti-resonance and resonance (rad/s) of the rotation mode, paper §2.
 
     ``omega_ar = sqrt(K / (J + M l1^2))``, ``omega_r = sqrt(K / J)``.
+
+    Parameters
+    ----------
+    p : StageParameters
+        Physical parameters (SI units).
+
+    Returns
+    -------
+    omega_ar, omega_r : float
+        Anti-resonance and resonance (rad/s).
+
+    Examples
+    --------
+    >>> w_ar, w_r = resonances(StageParameters())
+    >>> round(w_ar, 1), round(w_r, 1)
+    (233.1, 381.7)
     """
     return math.sqrt(p.K / (p.J + p.M * p.l1**2)), math.sqrt(p.K / p.J)
 
@@ -145,6 +191,31 @@ def closed_form_tf(p: StageParameters) -> ct.TransferFunction:
 
     ``G1 = 1/(M s^2 + B s)``, ``G2 = ((J + M l1^2) s^2 + B2 l^2 s + K) /
     (J s^2 + B2 l l2 s + K)`` with ``B = B1 + B2``.
+
+    Parameters
+    ----------
+    p : StageParameters
+        Physical parameters (SI units) with ``B1 l1 = B2 l2`` and ``c_alpha = 0``.
+
+    Returns
+    -------
+    control.TransferFunction
+        ``y/u`` (m/N), 4th order.
+
+    Raises
+    ------
+    ValueError
+        ``B1 l1 != B2 l2`` or ``c_alpha != 0``.
+
+    Examples
+    --------
+    The closed form equals the state-space model when its assumptions hold:
+
+    >>> p = StageParameters()
+    >>> w = [10.0, 300.0, 1000.0]
+    >>> H = ct.frequency_response(closed_form_tf(p), w).complex
+    >>> bool(np.allclose(H, ct.frequency_response(state_space(p), w).complex))
+    True
     """
     if not math.isclose(p.B1 * p.l1, p.B2 * p.l2, rel_tol=1e-9, abs_tol=1e-15):
         raise ValueError(
@@ -190,13 +261,23 @@ def derive_parameters(
     lag : float or None
         Pole (rad/s) of a first-order lag ``lag/(s + lag)`` to divide out.
     M : float, optional
-        Fix the mass; if None it is fitted.
+        Fix the mass (kg); if None it is fitted.
     omega : ndarray, optional
         Fit grid (rad/s); default 60 log points in 1..2000 rad/s.
 
     Returns
     -------
     StageParameters
+
+    Examples
+    --------
+    Recover stiffness and damping of a known stage (mass and inertia fixed, coarse grid):
+
+    >>> true = StageParameters(B1=5.0, B2=7.0, c_alpha=0.02)
+    >>> fit = derive_parameters(state_space(true), J=true.J, M=true.M, lag=None,
+    ...                         omega=np.logspace(1.5, 3.0, 6))
+    >>> round(fit.K, 1), round(fit.B2, 3), round(fit.c_alpha, 3)  # N m/rad, N s/m, N m s/rad
+    (528.3, 7.0, 0.02)
     """
     w = np.logspace(0, np.log10(2000.0), 60) if omega is None else np.asarray(omega, float)
     target = np.asarray(ct.frequency_response(G12, w).complex).reshape(-1)

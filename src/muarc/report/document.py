@@ -39,7 +39,38 @@ class Section:
 
 
 def render_markdown(title: str, sections: Sequence[Section]) -> str:
-    """The report as Markdown (figures referenced by relative path)."""
+    """The report as Markdown (figures referenced by relative path).
+
+    Parameters
+    ----------
+    title : str
+        Report title (the level-1 heading).
+    sections : sequence of Section
+        Paragraphs, tables and figures, in order.
+
+    Returns
+    -------
+    str
+        The Markdown text.
+
+    Examples
+    --------
+    >>> sec = Section("Results", ["One run."], [Table("Errors", ["case", "max e (um)"],
+    ...                                               [["C1", "3.1"]])])
+    >>> print(render_markdown("Report", [sec]))
+    # Report
+    <BLANKLINE>
+    ## Results
+    <BLANKLINE>
+    One run.
+    <BLANKLINE>
+    **Errors**
+    <BLANKLINE>
+    | case | max e (um) |
+    |---|---|
+    | C1 | 3.1 |
+    <BLANKLINE>
+    """
     out = [f"# {title}", ""]
     for sec in sections:
         out += [f"## {sec.title}", ""]
@@ -73,7 +104,28 @@ figcaption{font-size:.9rem;color:#555}.note{font-size:.9rem;color:#555}
 
 
 def render_html(title: str, sections: Sequence[Section]) -> str:
-    """The report as one HTML page (inline CSS, no scripts, images beside it)."""
+    """The report as one HTML page (inline CSS, no scripts, images beside it).
+
+    Parameters
+    ----------
+    title : str
+        Page title and level-1 heading (escaped).
+    sections : sequence of Section
+        Paragraphs, tables and figures, in order (all text is escaped).
+
+    Returns
+    -------
+    str
+        A complete HTML document.
+
+    Examples
+    --------
+    >>> page = render_html("R & D", [Section("Fig.", figures=[Figure("a.png", "Bode")])])
+    >>> page.startswith("<!DOCTYPE html>"), "<h1>R &amp; D</h1>" in page
+    (True, True)
+    >>> '<img src="a.png" alt="Bode">' in page
+    True
+    """
     e = html.escape
     out = [
         "<!DOCTYPE html>",

@@ -143,9 +143,23 @@ def run_closed_loop(
     e_max : float
         Divergence threshold on ``|e|`` (m).
 
+    Returns
+    -------
+    StepwiseResult
+        Time (s), positions (m), errors ``yd - y`` (m) and input ``u`` per sample.
+
     Raises
     ------
     SimulationDivergedError
+
+    Examples
+    --------
+    >>> from muarc.studies.chen2013 import default_twin
+    >>> from muarc.sim import back_and_forth
+    >>> res = run_closed_loop(lambda ym, yd, vd, ad: 2000.0 * (yd - ym), back_and_forth(),
+    ...                       twin=default_twin(), Ts=2e-4, duration=0.02)
+    >>> res.t.size, round(1e6 * float(abs(res.e).max()), 1)  # -, um (the twin's Fdis = 0.1)
+    (101, 27.5)
     """
     Ts = _check_ts(Ts)
     T = trajectory.duration if duration is None else float(duration)

@@ -274,7 +274,31 @@ class SumOfCosines:
 
 def check_profile(v: np.ndarray, a: np.ndarray, vmax: float, amax: float,
                   rtol: float = 1e-9) -> None:  # fmt: skip
-    """Raise :class:`TrajectoryLimitError` if ``|v| > vmax`` or ``|a| > amax`` anywhere."""
+    """Raise :class:`TrajectoryLimitError` if ``|v| > vmax`` or ``|a| > amax`` anywhere.
+
+    Parameters
+    ----------
+    v, a : numpy.ndarray
+        Velocity (m/s) and acceleration (m/s^2) samples.
+    vmax, amax : float
+        Limits of ``|v|`` (m/s) and ``|a|`` (m/s^2).
+    rtol : float
+        Relative tolerance on the limits (-).
+
+    Raises
+    ------
+    TrajectoryLimitError
+        A limit is exceeded or a sample is not finite (the message gives the peak).
+
+    Examples
+    --------
+    >>> _, v, a = PointToPoint(0.1, vmax=0.4).evaluate(np.linspace(0.0, 1.0, 1001))
+    >>> check_profile(v, a, vmax=0.4, amax=DEFAULT_AMAX)  # within limits: no error
+    >>> check_profile(v, a, vmax=0.3, amax=DEFAULT_AMAX)
+    Traceback (most recent call last):
+    ...
+    muarc.sim.trajectory.TrajectoryLimitError: velocity 0.4 exceeds its limit 0.3
+    """
     for name, val, lim in (("velocity", v, vmax), ("acceleration", a, amax)):
         peak = float(np.max(np.abs(val))) if np.size(val) else 0.0
         if not np.isfinite(peak) or peak > lim * (1 + rtol):
@@ -290,5 +314,32 @@ def back_and_forth(
     duration: float = 20.0,
     start_dwell: float = 0.5,
 ) -> BackAndForth:
-    """The paper's motion: ``travel`` m forth and back with dwell, for ``duration`` s."""
+    """The paper's motion: ``travel`` m forth and back with dwell, for ``duration`` s.
+
+    Parameters
+    ----------
+    travel : float
+        Length of one move (m).
+    vmax, amax, jmax : float
+        Limits of velocity (m/s), acceleration (m/s^2) and jerk (m/s^3).
+    dwell : float
+        Parking time after every move (s).
+    duration : float
+        Total time (s).
+    start_dwell : float
+        Parking time before the first move (s).
+
+    Returns
+    -------
+    BackAndForth
+
+    Examples
+    --------
+    >>> traj = back_and_forth(travel=0.4, vmax=0.4, duration=6.0)
+    >>> traj.move_starts.round(2).tolist(), round(traj.move.duration, 2)  # s
+    ([0.5, 2.56, 4.62], 1.06)
+    >>> y, v, a = traj.evaluate(np.linspace(0.0, 6.0, 6001))
+    >>> round(float(y.max()), 3), round(float(np.abs(v).max()), 3)  # m, m/s
+    (0.4, 0.4)
+    """
     return BackAndForth(PointToPoint(travel, vmax, amax, jmax), dwell, duration, start_dwell)

@@ -407,6 +407,20 @@ def load_config(
     FileNotFoundError, PermissionError
         If ``path`` does not exist or cannot be read (a folder or a binary
         file is a :class:`ConfigError`).
+
+    Returns
+    -------
+    ReproduceConfig
+
+    Examples
+    --------
+    >>> cfg = load_config(overrides={"design": {"rho_iterations": 2}})
+    >>> cfg.design.rho_iterations, cfg.design.rs_target, cfg.quick
+    (2, 1.13, False)
+    >>> load_config(overrides={"design": {"bogus": 1}})
+    Traceback (most recent call last):
+    ...
+    muarc.studies.chen2013.config.ConfigError: ...
     """
     data: dict[str, Any] = {}
     if path is not None:

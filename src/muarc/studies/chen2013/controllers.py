@@ -43,7 +43,35 @@ def c1_controller(
     prewarp: float | None = None,
     beta: float = _BETA,
 ) -> LoopController:
-    """C1: ``K`` (default :func:`.paper.K_paper`, eq. 20) + ARC feedforward."""
+    """C1: ``K`` (default :func:`.paper.K_paper`, eq. 20) + ARC feedforward.
+
+    Parameters
+    ----------
+    Ts : float
+        Sampling period (s); default 1/5 kHz (section 5).
+    K : control LTI or DiscreteLTI, optional
+        Feedback ``u_fb = K (yd - y)``, error in m; a continuous ``K`` is discretised
+        with ``method`` (and ``prewarp``, rad/s).  Default: eq. 20.
+    settings : EstimatorSettings, optional
+        Estimator settings; default :data:`C1_ESTIMATOR` (section 5).
+    method : str
+        Discretisation method of a continuous ``K`` (``"tustin"``, ...).
+    prewarp : float, optional
+        Prewarping frequency of the Tustin method (rad/s).
+    beta : float
+        Arctan sharpness of the friction model (s/m).
+
+    Returns
+    -------
+    LoopController
+        Feedback, adaptive feedforward (``adaptive=True``) and the name ``"C1"``.
+
+    Examples
+    --------
+    >>> c1 = c1_controller()
+    >>> c1.name, c1.adaptive, c1.feedback.n_states, c1.feedback.Ts  # Ts in s
+    ('C1', True, 9, 0.0002)
+    """
     if isinstance(K, DiscreteLTI):
         fb = K
     else:
@@ -60,7 +88,33 @@ def c2_controller(
     tau_d: float | None = None,
     beta: float = _BETA,
 ) -> LoopController:
-    """C2: PID (paper gains unless ``gains``) + static feedforward with ``theta0``."""
+    """C2: PID (paper gains unless ``gains``) + static feedforward with ``theta0``.
+
+    Parameters
+    ----------
+    Ts : float
+        Sampling period (s); default 1/5 kHz (section 5).
+    gains : dict, optional
+        ``kp`` (input units per m), ``ki`` (per m s), ``kd`` (per m/s); default
+        ``paper.PID_GAINS`` (section 5: 15000, 300000, 120).
+    settings : EstimatorSettings, optional
+        Only ``theta0`` is used (static feedforward); default :data:`C1_ESTIMATOR`.
+    tau_d : float, optional
+        Time constant of the derivative filter (s).
+    beta : float
+        Arctan sharpness of the friction model (s/m).
+
+    Returns
+    -------
+    LoopController
+        PID feedback, static feedforward (``adaptive=False``) and the name ``"C2"``.
+
+    Examples
+    --------
+    >>> c2 = c2_controller()
+    >>> c2.name, c2.adaptive, c2.feedback.n_states
+    ('C2', False, 3)
+    """
     g = dict(paper.PID_GAINS) if gains is None else dict(gains)
     fb = pid_controller(g["kp"], g["ki"], g["kd"], Ts, tau_d=tau_d)
     return LoopController(fb, settings or C1_ESTIMATOR, False, beta, "C2")

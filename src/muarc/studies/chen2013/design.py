@@ -538,6 +538,14 @@ def analyse_controller(
     Returns
     -------
     ControllerAnalysis
+
+    Examples
+    --------
+    The printed controller on a coarse grid (the full analysis uses 121 points):
+
+    >>> a = analyse_controller(paper.K_paper(), omega=np.logspace(2, 4, 7))
+    >>> round(a.rs_margin, 2), round(a.omega_rs), a.stable  # -, rad/s, -
+    (0.92, 1328, True)
     """
     omega = default_design_omega() if omega is None else np.asarray(omega, dtype=float)
     k_m = ct.ss(K_metres)

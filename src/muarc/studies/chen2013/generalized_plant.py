@@ -42,6 +42,16 @@ def paper_blk() -> np.ndarray:
 
     Rows are ``[rows, cols]`` of full complex blocks (MATLAB ``mussv`` style):
     ``[[1, 1], [2, 2]]``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Integer array of shape (2, 2).
+
+    Examples
+    --------
+    >>> paper_blk().tolist()
+    [[1, 1], [2, 2]]
     """
     return np.array([[1, 1], [2, 2]], dtype=int)
 
@@ -77,6 +87,12 @@ def paper_generalized_plant(
     GeneralizedPlant
         inputs ``[w_unc, d, n, u_fb]``, outputs ``[z_unc, z_e, z_u, y]``;
         1 uncertainty channel, 2x2 performance channels, nmeas = ncont = 1.
+
+    Examples
+    --------
+    >>> gp = paper_generalized_plant()
+    >>> gp.output_names, gp.nmeas, gp.ncont, gp.sys.nstates
+    (('z_unc', 'z_e', 'z_u', 'y'), 1, 1, 16)
     """
     _scale(units)
     if G is None:
@@ -92,10 +108,51 @@ def paper_generalized_plant(
 
 
 def controller_to_metres(K, units: str = "um"):
-    """Controller with input in metres (the eq. 20 convention) from one in ``units``."""
+    """Controller with input in metres (the eq. 20 convention) from one in ``units``.
+
+    Parameters
+    ----------
+    K : control LTI
+        Controller whose input (the error) is in ``units``.
+    units : {"um", "m"}
+        Unit of the controller's input.
+
+    Returns
+    -------
+    control LTI
+        ``K * s_e`` (``s_e = 1e6`` for "um"): the same controller, input in m.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> float(controller_to_metres(ct.tf([0.1], [1.0]), "um").dcgain())  # per m
+    100000.0
+    """
     return K * _scale(units)
 
 
 def controller_from_metres(K_m, units: str = "um"):
-    """Controller with input in ``units`` from one with input in metres (e.g. eq. 20)."""
+    """Controller with input in ``units`` from one with input in metres (e.g. eq. 20).
+
+    Parameters
+    ----------
+    K_m : control LTI
+        Controller whose input (the error) is in m.
+    units : {"um", "m"}
+        Unit of the returned controller's input.
+
+    Returns
+    -------
+    control LTI
+        ``K_m / s_e`` (``s_e = 1e6`` for "um").
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> K_um = controller_from_metres(ct.tf([2e5], [1.0]), "um")
+    >>> round(float(K_um.dcgain()), 6)  # per um
+    0.2
+    >>> round(float(controller_to_metres(K_um, "um").dcgain()), 3)  # and back, per m
+    200000.0
+    """
     return K_m * (1.0 / _scale(units))

@@ -56,6 +56,21 @@ def friction_gain(beta_sigma: float) -> float:
 
     ``beta_sigma = beta * std(v)``; the arctan friction ``Af arctan(beta v)``
     acts on a small superposed signal like a damper ``Af beta kappa``.
+
+    Parameters
+    ----------
+    beta_sigma : float
+        ``beta * std(v)`` (dimensionless).
+
+    Returns
+    -------
+    float
+        ``kappa`` in ``(0, 1]`` (80-point Gauss-Hermite quadrature).
+
+    Examples
+    --------
+    >>> friction_gain(0.0), round(friction_gain(0.1), 4), round(friction_gain(1.0), 3)
+    (1.0, 0.9903, 0.656)
     """
     z, wq = np.polynomial.hermite_e.hermegauss(80)
     return float(np.sum(wq / (1.0 + (beta_sigma * z) ** 2)) / np.sqrt(2 * np.pi))
@@ -102,6 +117,15 @@ def shaped_multisine(
     Returns
     -------
     Multisine
+        Amplitudes in input units.
+
+    Examples
+    --------
+    >>> from muarc.ident.experiment import pd_controller
+    >>> ms = shaped_multisine(paper.P(), pd_controller(), 80.0, n_samples=1000, f_max=500.0,
+    ...                       crest_iterations=10, rng=np.random.default_rng(0))
+    >>> ms.signal.shape, len(ms.lines)  # 10 Hz spacing, 10 ... 500 Hz
+    ((1000,), 50)
     """
     df = fs / n_samples
     f = np.arange(int(np.ceil(f_min / df - 1e-9)), int(np.floor(f_max / df + 1e-9)) + 1) * df

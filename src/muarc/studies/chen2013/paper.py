@@ -77,22 +77,66 @@ OMEGA_R = float(np.sqrt(2.186e5))  # 467.5 (printed 476.5: typo)
 
 
 def G1() -> ct.TransferFunction:
-    """Rigid-body factor of eq. (7): 1 / (0.56 s^2 + 12.3 s)."""
+    """Rigid-body factor of eq. (7): 1 / (0.56 s^2 + 12.3 s).
+
+    Returns
+    -------
+    control.TransferFunction
+        u -> position (m per input unit).
+
+    Examples
+    --------
+    >>> round(1 / abs(complex(G1()(1j))), 3)  # |1/G1(j 1 rad/s)|, input units per m
+    12.313
+    """
     return ct.tf([1.0], [G1_MASS, G1_DAMPING, 0.0])
 
 
 def G2() -> ct.TransferFunction:
-    """Fundamental flexible mode and 800 rad/s lag of eq. (7); DC gain 1."""
+    """Fundamental flexible mode and 800 rad/s lag of eq. (7); DC gain 1.
+
+    Returns
+    -------
+    control.TransferFunction
+        Dimensionless, 3rd order (the printed coefficients give a DC gain of 0.99992).
+
+    Examples
+    --------
+    >>> round(float(G2().dcgain()), 4), G2().poles().size
+    (0.9999, 3)
+    """
     return ct.tf(G2_GAIN * G2_NUM, G2_DEN)
 
 
 def G3() -> ct.TransferFunction:
-    """High-frequency factor of eq. (7) (above ~1000 rad/s); DC gain 1."""
+    """High-frequency factor of eq. (7) (above ~1000 rad/s); DC gain 1.
+
+    Returns
+    -------
+    control.TransferFunction
+        Dimensionless, 8th order (the printed coefficients give a DC gain of 0.99992).
+
+    Examples
+    --------
+    >>> round(float(G3().dcgain()), 4), G3().poles().size
+    (0.9999, 8)
+    """
     return ct.tf(G3_GAIN * G3_NUM, G3_DEN)
 
 
 def P() -> ct.TransferFunction:
-    """Full identified plant P = G1 G2 G3 of eq. (6)."""
+    """Full identified plant P = G1 G2 G3 of eq. (6).
+
+    Returns
+    -------
+    control.TransferFunction
+        u -> position (m per input unit), 13th order.
+
+    Examples
+    --------
+    >>> P().poles().size
+    13
+    """
     return G1() * G2() * G3()
 
 
@@ -122,7 +166,19 @@ RS_MARGIN_PUBLISHED = 1.13
 
 
 def K_paper() -> ct.TransferFunction:
-    """The printed mu-synthesis controller K(s) of eq. (20) (e in m -> u_fb)."""
+    """The printed mu-synthesis controller K(s) of eq. (20) (e in m -> u_fb).
+
+    Returns
+    -------
+    control.TransferFunction
+        Error (m) -> u_fb (input units), 9th order, strictly proper.
+
+    Examples
+    --------
+    >>> K = K_paper()
+    >>> K.poles().size, K.zeros().size
+    (9, 8)
+    """
     return ct.tf(K_GAIN * K_NUM, K_DEN)
 
 
@@ -137,7 +193,14 @@ def weights() -> dict[str, ct.TransferFunction]:
     dict
         ``wunc = 2 (G3 - 1)``, ``wd = 100/(s/20 + 1)``,
         ``wn = 0.5e-6 (s + 100)/(s + 500)``, ``wu = (s/200 + 1)/(s/20000 + 1)``,
-        ``we = 10000`` (all ``control.TransferFunction``).
+        ``we = 10000`` (all ``control.TransferFunction``; ``wn`` in m per noise
+        unit, ``we`` per m of error).
+
+    Examples
+    --------
+    >>> w = weights()
+    >>> sorted(w), float(w["we"].dcgain()), round(float(w["wd"].dcgain()), 6)
+    (['wd', 'we', 'wn', 'wu', 'wunc'], 10000.0, 100.0)
     """
     one = ct.tf([1.0], [1.0])
     wunc = ct.minreal(2.0 * (G3() - one), verbose=False)
@@ -156,7 +219,14 @@ def transfer_functions() -> dict[str, ct.TransferFunction]:
     Returns
     -------
     dict
-        Keys ``"G1", "G2", "G3", "P"`` (eq. 6-7) and ``"K"`` (eq. 20).
+        Keys ``"G1", "G2", "G3", "P"`` (eq. 6-7, u -> position in m) and ``"K"``
+        (eq. 20, error in m -> u).
+
+    Examples
+    --------
+    >>> tfs = transfer_functions()
+    >>> sorted(tfs), tfs["K"].poles().size, tfs["P"].poles().size
+    (['G1', 'G2', 'G3', 'K', 'P'], 9, 13)
     """
     return {"G1": G1(), "G2": G2(), "G3": G3(), "P": P(), "K": K_paper()}
 

@@ -65,12 +65,43 @@ TWIN_PARAMETERS = TwinParameters(
 
 
 def twin_parameters(**changes) -> TwinParameters:
-    """The paper twin's parameters with some changed (``TwinParameters`` field names)."""
+    """The paper twin's parameters with some changed (``TwinParameters`` field names).
+
+    Parameters
+    ----------
+    **changes
+        New values of :class:`muarc.plant.TwinParameters` fields (SI units, e.g.
+        ``M`` in kg, ``Fdis`` in input units).
+
+    Returns
+    -------
+    TwinParameters
+        A copy of :data:`TWIN_PARAMETERS` with ``changes`` applied.
+
+    Examples
+    --------
+    >>> p = twin_parameters(M=0.7)
+    >>> p.M, p.Af, p.M == TWIN_PARAMETERS.M
+    (0.7, 0.15, False)
+    """
     from dataclasses import replace
 
     return replace(TWIN_PARAMETERS, **changes)
 
 
 def default_twin() -> DigitalTwin:
-    """The digital twin of the paper's stage with the documented defaults."""
+    """The digital twin of the paper's stage with the documented defaults.
+
+    Returns
+    -------
+    DigitalTwin
+        Built from :data:`TWIN_PARAMETERS` (M = 0.61 input units per m/s^2,
+        beta = 80.5 s/m).
+
+    Examples
+    --------
+    >>> tw = default_twin()
+    >>> tw.n_states, tw.params.M, round(tw.params.beta, 1)  # -, input units s^2/m, s/m
+    (13, 0.61, 80.5)
+    """
     return DigitalTwin(TWIN_PARAMETERS)
