@@ -95,6 +95,33 @@ def plot_bode(
     """Bode plot (magnitude dB, unwrapped phase deg) of complex responses on ``omega`` (rad/s).
 
     ``phase=False`` draws the magnitude only (see also :func:`plot_magnitudes`).
+
+    Parameters
+    ----------
+    path : path
+        PNG file to write.
+    omega : numpy.ndarray
+        Frequencies (rad/s).
+    responses : mapping
+        ``{label: complex response on omega}``.
+    title : str
+    styles : mapping, optional
+        ``{label: matplotlib format string}``.
+    band : (float, float), optional
+        Frequency band (rad/s) to shade.
+    phase : bool
+        Draw the phase panel.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> w = np.logspace(0, 3, 20)
+    >>> plot_bode(Path("bode.png"), w, {"1/s": 1 / (1j * w)}).name
+    'bode.png'
     """
     if not phase:
         return plot_magnitudes(path, omega, responses, title=title, styles=styles, band=band)
@@ -126,7 +153,33 @@ def plot_magnitudes(
     styles: Mapping[str, str] | None = None,
     band: tuple[float, float] | None = None,
 ) -> Path:
-    """Magnitudes (dB) of complex or real responses over ``omega`` (rad/s), one panel."""
+    """Magnitudes (dB) of complex or real responses over ``omega`` (rad/s), one panel.
+
+    Parameters
+    ----------
+    path : path
+        PNG file to write.
+    omega : numpy.ndarray
+        Frequencies (rad/s).
+    responses : mapping
+        ``{label: response on omega}`` (complex or magnitudes, same unit for all).
+    title, ylabel : str
+    styles : mapping, optional
+        ``{label: matplotlib format string}``.
+    band : (float, float), optional
+        Frequency band (rad/s) to shade.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> w = np.logspace(0, 3, 20)
+    >>> plot_magnitudes(Path("mag.png"), w, {"|1/s|": 1 / w}, band=(10.0, 100.0)).name
+    'mag.png'
+    """
     fig, ax = _subplots(figsize=(8, 4.2))
     for name, resp in responses.items():
         ax.semilogx(
@@ -172,6 +225,18 @@ def plot_frf(
         Per-line coherence (0 … 1): adds a coherence panel.
     unit : str
         Unit of the FRF (for the magnitude axis).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> w = np.logspace(1, 3, 20)
+    >>> H = 1 / (0.6 * (1j * w) ** 2)
+    >>> plot_frf(Path("frf.png"), w, H, w, {"model": H}, reference=("model", H)).name
+    'frf.png'
     """
     n_rows = 2 + (reference is not None) + (coherence is not None)
     ratios = [2.2, 1.4] + [1.0] * (n_rows - 2)
@@ -239,6 +304,17 @@ def plot_mu(
     (e.g. the NP floor 100ρ).  Curves drawn first are wider and lighter, so a
     later one on top of it (e.g. RP on NP) stays visible.  ``zoom = (w0, w1)``
     (rad/s) adds a right-hand panel with a linear μ axis over that band.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> w = np.logspace(0, 3, 20)
+    >>> plot_mu(Path("mu.png"), {"RS": (w, 0.8 / (1 + w / 100), None)}, target=1.13).name
+    'mu.png'
     """
     if zoom is None:
         fig, ax = _subplots(figsize=(8, 4.4))
@@ -295,6 +371,26 @@ def plot_dk_history(
     ``floor = (label, value)`` marks a lower limit of both (e.g. the nominal
     performance floor 100ρ); the axis spans at least a factor of 2 around the
     values, so flat histories look flat.
+
+    Parameters
+    ----------
+    path : path
+        PNG file to write.
+    runs : sequence of (str, sequence of float, sequence of float)
+        ``(label, peak mu per iteration, gamma per K-step)`` (dimensionless).
+    title : str
+    floor : (str, float), optional
+        Labelled lower limit.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> plot_dk_history(Path("dk.png"), [("design", [2.0, 1.5, 1.2], [2.1, 1.6])]).name
+    'dk.png'
     """
     fig, ax = _subplots(figsize=(8, 4.2))
     values = []
@@ -393,6 +489,34 @@ def plot_loop(
     peak; |T| against ``1/|wunc|`` (robust stability for a multiplicative
     uncertainty ``wunc Δ``: |T| < 1/|wunc|, and ``1/(rs_target |wunc|)`` for
     the margin target).  ``plant`` is the response the loops are formed with.
+
+    Parameters
+    ----------
+    path : path
+        PNG file to write.
+    omega : numpy.ndarray
+        Frequencies (rad/s).
+    plants, controllers : mapping
+        ``{label: complex response on omega}`` (``plant_unit``, ``controller_unit``).
+    plant : numpy.ndarray
+        Complex plant response the loops ``L = K P`` are formed with.
+    wunc : numpy.ndarray, optional
+        Response of the multiplicative uncertainty weight (dimensionless).
+    rs_target : float, optional
+        Robust-stability margin target (-).
+    title, controller_unit, plant_unit : str
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> w = np.logspace(0, 3, 20)
+    >>> P = 1 / (0.6 * (1j * w) ** 2)
+    >>> plot_loop(Path("loop.png"), w, {"P": P}, {"PD": 6e3 + 120j * w}, plant=P).name
+    'loop.png'
     """
     fig, axes = _subplots(3, 2, figsize=(11, 9.5), sharex=True)
     (a_p, a_k), (a_l, a_ph), (a_s, a_t) = axes
@@ -460,6 +584,33 @@ def plot_tracking(
     All error panels share their axes (µm against s), as in the paper's
     Figs. 4–7; with ``zoom = (t0, t1)`` (s) a right-hand column shows that
     interval (e.g. one motion) in every panel.
+
+    Parameters
+    ----------
+    path : path
+        PNG file to write.
+    t : numpy.ndarray
+        Time (s).
+    yd : numpy.ndarray
+        Desired position on ``t`` (m).
+    errors : mapping
+        ``{label: tracking error (m)}`` (drawn in µm).
+    title : str
+    times : mapping, optional
+        ``{label: time of that error (s)}`` where it differs from ``t``.
+    zoom : (float, float), optional
+        Interval (s) of the right-hand column.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 1.0, 101)
+    >>> plot_tracking(Path("track.png"), t, 0.4 * t, {"C1": 1e-6 * np.sin(6 * t)}).name
+    'track.png'
     """
     n = len(errors)
     ncol = 2 if zoom is not None else 1
@@ -513,7 +664,35 @@ def plot_theta(
     units: Sequence[str] = THETA_UNITS,
     title: str = "Parameter estimates of C1",
 ) -> Path:
-    """Estimated parameters over time (s), with the true values and the bounds of Ω_θ."""
+    """Estimated parameters over time (s), with the true values and the bounds of Ω_θ.
+
+    Parameters
+    ----------
+    path : path
+        PNG file to write.
+    t : numpy.ndarray
+        Time (s), shape (N,).
+    theta_hat : numpy.ndarray
+        Estimates, shape (N, p) (units ``units``).
+    true : sequence of float, optional
+        True values (horizontal dashed lines).
+    bounds : (sequence of float, sequence of float), optional
+        ``(theta_min, theta_max)`` of the box.
+    names, units : sequence of str
+        Parameter names and units (default ``M, B, Af, Fdis`` of eq. 8).
+    title : str
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 1.0, 11)
+    >>> plot_theta(Path("theta.png"), t, np.tile([0.61, 0.23, 0.15, 0.0], (11, 1))).name
+    'theta.png'
+    """
     n = theta_hat.shape[1]
     fig, axes = _subplots(n, 1, figsize=(8, 1.6 * n + 1), sharex=True)
     axes = np.atleast_1d(axes)
