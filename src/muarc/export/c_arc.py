@@ -94,7 +94,7 @@ double {P}_ls_step(double theta[4], double gamma[16], const double phi[4], doubl
     return head
 
 
-def arc_source(prefix: str, ff: Feedforward | None, Ts: float, u_max: float) -> str:
+def arc_source(prefix: str, ff: Feedforward | None, Ts: float) -> str:
     """Definitions of the feedforward, estimator and complete controller.
 
     Parameters
@@ -104,9 +104,8 @@ def arc_source(prefix: str, ff: Feedforward | None, Ts: float, u_max: float) -> 
     ff : Feedforward or None
         The feedforward (settings compiled in); None for feedback only.
     Ts : float
-        Sampling period (s) of the regressor filter.
-    u_max : float
-        Input limit (input units); the code reads the macro of :func:`arc_header`.
+        Sampling period (s) of the regressor filter. The input limit is the macro
+        ``<PREFIX>_U_MAX`` written by :func:`arc_header`.
 
     Returns
     -------
@@ -117,7 +116,7 @@ def arc_source(prefix: str, ff: Feedforward | None, Ts: float, u_max: float) -> 
     --------
     >>> from muarc.design import feedforward_settings, load_weights
     >>> ff = feedforward_settings(load_weights(None, require_model=False).feedforward, beta=80.0)
-    >>> print(arc_source("muarc_K", ff, 2e-4, 50.0).splitlines()[0])
+    >>> print(arc_source("muarc_K", ff, 2e-4).splitlines()[0])
     static const double muarc_K_BETA = 80.0;
     """
     P = prefix

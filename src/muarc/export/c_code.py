@@ -114,7 +114,7 @@ unsigned long {P}_sizeof_state(int which) {{
     }}
 }}
 """
-    files[f"{P}_ctrl.c"] = inc + arc_source(P, c.feedforward, K.Ts, c.u_max) + sizes
+    files[f"{P}_ctrl.c"] = inc + arc_source(P, c.feedforward, K.Ts) + sizes
     return files
 
 

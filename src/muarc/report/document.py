@@ -38,6 +38,11 @@ class Section:
     figures: Sequence[Figure] = field(default_factory=tuple)
 
 
+def _md_cell(text: str) -> str:
+    """A table cell: ``|`` escaped (``max |e|`` would split the row), one line."""
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
 def render_markdown(title: str, sections: Sequence[Section]) -> str:
     """The report as Markdown (figures referenced by relative path).
 
@@ -78,10 +83,10 @@ def render_markdown(title: str, sections: Sequence[Section]) -> str:
             out += [p, ""]
         for t in sec.tables:
             out += [f"**{t.title}**", ""]
-            out.append("| " + " | ".join(t.header) + " |")
+            out.append("| " + " | ".join(_md_cell(h) for h in t.header) + " |")
             out.append("|" + "---|" * len(t.header))
             for row in t.rows:
-                out.append("| " + " | ".join(row) + " |")
+                out.append("| " + " | ".join(_md_cell(c) for c in row) + " |")
             out.append("")
             if t.note:
                 out += [f"*{t.note}*", ""]
