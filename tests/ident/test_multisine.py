@@ -7,7 +7,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from muarc.ident import MultisineDesignError, crest_factor, line_design, multisine
+from muarc.errors import MuarcError
+from muarc.ident import (
+    LengthMismatchError,
+    MultisineDesignError,
+    NonFiniteDataError,
+    crest_factor,
+    line_design,
+    multisine,
+)
+from muarc.ident.errors import IdentTypeError
 
 
 def test_paper_design_has_4999_lines_at_1hz():
@@ -102,3 +111,41 @@ def test_property_amplitudes_preserved_and_crest_at_least_one(n, seed, iters):
     X = np.fft.rfft(ms.signal) * 2 / n
     np.testing.assert_allclose(np.abs(X[ms.lines]), amp, rtol=1e-8)
     assert ms.crest_factor >= 1.0 - 1e-12
+
+
+@pytest.mark.parametrize(
+    ("call", "exc", "match"),
+    [
+        (lambda: crest_factor([np.nan, 1.0]), NonFiniteDataError, "x must be finite"),
+        (lambda: crest_factor([]), MultisineDesignError, "x: the crest factor needs at least"),
+        (lambda: crest_factor(np.ones((2, 2))), LengthMismatchError, "x must be 1-D"),
+        (lambda: multisine(n_samples=1000.5, f_max=400.0), MultisineDesignError, "n_samples"),
+        (lambda: multisine(n_samples="1000", f_max=400.0), MultisineDesignError, "n_samples"),
+        (lambda: multisine(fs=np.nan), MultisineDesignError, "fs must be"),
+        (lambda: multisine(f_max=np.inf), MultisineDesignError, "f_max must be"),
+        (lambda: multisine(rms=np.inf), MultisineDesignError, "rms must be > 0"),
+        (lambda: multisine(crest_iterations=-1), MultisineDesignError, "crest_iterations"),
+        (lambda: multisine(kind="random-odd", rng=3), IdentTypeError, "rng must be"),
+        (
+            lambda: line_design(
+                100, 1e3, 1, 400, "random-odd", group=1.5, rng=np.random.default_rng(0)
+            ),
+            MultisineDesignError,
+            "group must be an integer >= 2",
+        ),
+    ],
+)
+def test_bad_arguments_name_the_argument(call, exc, match):
+    # issue #11 item 9 and its "unclear errors" rows
+    with pytest.raises(exc, match=match) as info:
+        call()
+    assert isinstance(info.value, MuarcError)
+    assert isinstance(info.value, TypeError if exc is IdentTypeError else ValueError)
+
+
+def test_crest_factor_does_not_overflow_and_integral_float_sizes_work():
+    x = multisine(n_samples=1000, f_max=400.0).signal
+    assert crest_factor(1e300 * x) == pytest.approx(crest_factor(x), rel=1e-12)
+    assert crest_factor(1e-300 * x) == pytest.approx(crest_factor(x), rel=1e-12)
+    a, b = multisine(n_samples=1000.0, f_max=400.0), multisine(n_samples=1000, f_max=400.0)
+    assert a.n_samples == 1000 and np.array_equal(a.signal, b.signal)

@@ -163,3 +163,95 @@ def test_property_second_order_recovered(wn, zeta, k):
     fit = fit_rational(w, H, 0, 2)
     assert np.all(fit.poles.real < 0)
     assert np.max(np.abs(fit.response / H - 1)) < 1e-6
+
+
+def _two_mode_response(w):
+    # 1/(s (s + 10)) * 1e4/(s^2 + 10 s + 1e4): 4 poles, no zeros
+    s = 1j * w
+    return 1 / (s * (s + 10)) * (1e4 / (s**2 + 10 * s + 1e4))
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e-100, 1e100, 1e300])
+def test_fit_is_scale_invariant(scale):
+    # issue #11 item 9: H·1e-300 reported status "converged" at fit 0 %
+    w = np.logspace(0, 3, 200)
+    H = _two_mode_response(w)
+    ref = fit_rational(w, H, 0, 4)
+    fit = fit_rational(w, scale * H, 0, 4)
+    assert ref.status == fit.status == "converged"
+    assert fit.fit_percent == pytest.approx(ref.fit_percent, abs=1e-9)
+    assert fit.fit_percent > 99.999
+    np.testing.assert_allclose(_sorted(fit.poles), _sorted(ref.poles), rtol=1e-7, atol=1e-6)
+    assert fit.gain == pytest.approx(scale * ref.gain, rel=1e-7)
+    np.testing.assert_allclose(fit.response, scale * ref.response, rtol=1e-7)
+    np.testing.assert_allclose(fit(1j * w[:5]), scale * H[:5], rtol=1e-6)
+
+
+def test_scale_invariance_with_variance_known_and_dc_gain():
+    w = np.geomspace(1, 3000, 300)
+    g12 = ct.tf([1.0], [1.0, 10.0, 0.0])
+    g3 = ct.tf([1.0, 2.0, 9e4], [1.0, 60.0, 9e4])
+    H, kn = _resp(g12 * g3, w), _resp(g12, w)
+    var = (1e-3 * np.abs(H)) ** 2
+    ref = fit_rational(w, H, 2, 2, known=kn, dc_gain=1.0, variance=var)
+    s = 1e-150
+    fit = fit_rational(w, s * H, 2, 2, known=kn / s**0.5, dc_gain=s**1.5, variance=var * s**2)
+    assert fit.status == "converged" and fit.fit_percent == pytest.approx(ref.fit_percent)
+    np.testing.assert_allclose(_sorted(fit.poles), _sorted(ref.poles), rtol=1e-6, atol=1e-6)
+    assert fit.spec.dc_gain == s**1.5
+
+
+def test_high_order_on_few_lines_is_refused_up_front():
+    # issue #11 item 9: 150 poles on 200 lines reported status "converged" at fit 0 %
+    w = np.logspace(0, 3, 200)
+    with pytest.raises(FitError, match=r"200 lines in the band, need >= 302"):
+        fit_rational(w, _two_mode_response(w), 0, 150)
+
+
+def test_failed_fit_is_not_reported_converged(monkeypatch):
+    # a model no better than zero must say so (fit <= 0 %)
+    from muarc.ident import ratfit
+
+    w = np.logspace(0, 3, 200)
+    H = _two_mode_response(w)
+    monkeypatch.setattr(
+        ratfit,
+        "refine_factors",
+        lambda om, Hn, facs, **kw: ([facs[0].x0 * 0 - 40.0], (1, 1), "converged"),
+    )
+    fit = ratfit.fit_rational(w, H, 0, 4)
+    assert fit.fit_percent <= 0 and fit.status.startswith("failed: fit")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "exc", "match"),
+    [
+        ({"n_poles": 1.5}, FitError, "n_poles must be an integer"),
+        ({"n_zeros": True}, FitError, "n_zeros must be an integer"),
+        ({"H": np.zeros(50, complex)}, FitError, "H is zero at every line"),
+        ({"H": np.r_[0.0, np.ones(49)].astype(complex)}, FitError, "H is zero at 1 line"),
+        ({"w0": 0.0}, FitError, "w0 must be"),
+        ({"w0": np.nan}, FitError, "w0 must be"),
+        ({"variance": np.zeros(50)}, FitError, "variance must be > 0"),
+        ({"variance": -np.ones(50)}, FitError, "variance must be > 0"),
+        ({"weight": -np.ones(50)}, FitError, "weight must be >= 0"),
+        ({"known": np.zeros(50, complex)}, FitError, "known must be nonzero"),
+        ({"band": (10.0,)}, FitError, "band must be a pair"),
+        ({"band": (10.0, 1.0)}, FitError, r"band\[1\]"),
+        ({"dc_gain": 0.0}, FitError, "dc_gain must be nonzero"),
+        ({"sk_iterations": 0}, FitError, "sk_iterations"),
+        ({"n_poles": 30}, FitError, "50 lines in the band, need >= 64"),
+    ],
+)
+def test_bad_fit_arguments(kwargs, exc, match):
+    # issue #11 "unclear errors" (LAPACK "DLASCL parameter number 4" reached the user for
+    # H = 0 or w0 = 0): each names the argument; FitError is a MuarcError and a ValueError
+    from muarc.errors import MuarcError
+
+    args = {"omega": np.geomspace(1, 100, 50), "H": np.ones(50, complex), "n_zeros": 1,
+            "n_poles": 2}  # fmt: skip
+    args.update(kwargs)
+    with pytest.raises(exc, match=match) as info:
+        fit_rational(args.pop("omega"), args.pop("H"), args.pop("n_zeros"), args.pop("n_poles"),
+                     **args)  # fmt: skip
+    assert isinstance(info.value, MuarcError) and isinstance(info.value, ValueError)

@@ -70,3 +70,27 @@ def test_raw_input_biases_viscous_estimate(twin, tracking):
 def test_bad_records(u, y, exc, match):
     with pytest.raises(exc, match=match):
         fit_rigid_body(u, y, FS, 80.5)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"discard": -1.0}, r"discard must be a finite number in \[0, inf\) s, got -1"),
+        ({"discard": np.nan}, "discard must be"),
+        ({"velocity_cutoff_hz": 1e6}, r"velocity_cutoff_hz must be .* \(0, 2500\) Hz"),
+        ({"velocity_cutoff_hz": 0.0}, "velocity_cutoff_hz must be"),
+        ({"fs": np.inf}, "fs must be"),
+        ({"beta": -1.0}, "beta must be"),
+        ({"tau_f": "0.004"}, "tau_f must be"),
+    ],
+)
+def test_bad_options(kwargs, match):
+    # issue #11 item 9: discard=-1 silently used the last 1000 of 5000 samples; a cut-off
+    # above Nyquist reached scipy ("critical frequencies must be 0 < Wn < 1")
+    from muarc.errors import MuarcError
+
+    args = {"fs": FS, "beta": 80.5, **kwargs}
+    t = np.arange(5000) / FS
+    with pytest.raises(FitError, match=match) as info:
+        fit_rigid_body(np.cos(t), 0.01 * np.sin(t) ** 2, **args)
+    assert isinstance(info.value, MuarcError) and isinstance(info.value, ValueError)

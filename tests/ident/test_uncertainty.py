@@ -84,3 +84,31 @@ def test_property_weight_always_covers(seed, order):
     assert np.all(W.magnitude(w) >= bound * (1 - 1e-9))
     if order:
         assert np.all(W.tf.poles().real < 0) and np.all(W.tf.zeros().real < 0)
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda: error_bound(np.ones(3), np.r_[1.0, 0.0, 1.0]), "nominal is zero at 1 line"),
+        (lambda: error_bound(np.ones(3), np.zeros(3)), "nominal is zero at 3 line"),
+        (lambda: error_bound(np.ones(2), np.ones(2), variance=[1.0, -1.0]), "variance must be"),
+        (lambda: error_bound(np.ones(2), np.ones(2), k_sigma=np.nan), "k_sigma must be"),
+        (lambda: error_bound(np.ones(2), np.ones(2), k_sigma=-1.0), "k_sigma must be"),
+        (lambda: fit_uncertainty_weight(np.ones(3), np.ones(3), max_order=0), "max_order"),
+        (lambda: fit_uncertainty_weight(np.ones(3), np.ones(3), order=1.5), "order must be"),
+        (lambda: fit_uncertainty_weight(np.ones(3), np.ones(3), n_bins=0), "n_bins"),
+        (lambda: fit_uncertainty_weight(np.ones(3), np.ones(3), penalty=0.0), "penalty"),
+    ],
+)
+def test_bad_arguments_name_the_argument(call, match):
+    # issue #11 item 9: a zero nominal returned NaN; each row names the argument
+    from muarc.errors import MuarcError
+
+    with pytest.raises(FitError, match=match) as info:
+        call()
+    assert isinstance(info.value, MuarcError) and isinstance(info.value, ValueError)
+
+
+def test_zero_nominal_is_fine_for_the_additive_bound():
+    b = error_bound(np.array([1.0, 2.0]), np.zeros(2), kind="additive", variance=[0.0, 1.0])
+    np.testing.assert_allclose(b, [1.0, 6.0])

@@ -6,8 +6,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from muarc.errors import MuarcError
 from muarc.robust.blocks import BlockStructure, BlockStructureError
-from muarc.robust.mussv import MussvInputError, MussvResult, mussv
+from muarc.robust.mussv import MussvInputError, MussvResult, MussvTypeError, mussv
 
 
 def crandn(rng, *shape):
@@ -226,3 +227,81 @@ def test_bad_input(M, blk, exc, match):
 def test_bad_omega_length():
     with pytest.raises(MussvInputError, match="expected 3 frequencies"):
         mussv(np.ones((3, 2, 2)), [[1, 1], [1, 1]], omega=[1.0, 2.0])
+
+
+def _frd_with_nan():
+    w = np.array([1.0, 2.0])
+    data = np.ones((2, 2, 2), dtype=complex)
+    data[0, 0, 1] = np.nan
+    return ct.frd(data, w)
+
+
+# issue #11 item 7 and its "unclear errors" rows: every row names the argument
+@pytest.mark.parametrize(
+    ("M", "kwargs", "exc", "builtin", "match"),
+    [
+        (np.ones((2, 2, 2)), {"omega": [np.nan, -1.0]}, MussvInputError, ValueError, "omega"),
+        (np.ones((2, 2, 2)), {"omega": [1.0, -1.0]}, MussvInputError, ValueError, r"omega.*>= 0"),
+        (np.ones((2, 2, 2)), {"omega": [1.0, np.inf]}, MussvInputError, ValueError, "omega"),
+        (np.ones((2, 2, 2)), {"omega": "ab"}, MussvInputError, ValueError, "omega.*string"),
+        (np.ones((2, 2, 2)), {"omega": [[1.0, 2.0]]}, MussvInputError, ValueError, "omega.*1-D"),
+        (np.ones((2, 2, 2)), {"omega": [1.0, 2.0, 3.0]}, MussvInputError, ValueError, "omega"),
+        (np.ones((2, 2)), {"tol": 0.0}, MussvInputError, ValueError, "tol"),
+        (np.ones((2, 2)), {"tol": -1e-6}, MussvInputError, ValueError, "tol"),
+        (np.ones((2, 2)), {"tol": np.nan}, MussvInputError, ValueError, "tol"),
+        (np.ones((2, 2)), {"tol": 1.0}, MussvInputError, ValueError, "tol"),
+        (np.ones((2, 2)), {"tol": "1e-6"}, MussvTypeError, TypeError, "tol"),
+        (np.ones((2, 2)), {"restarts": -1}, MussvInputError, ValueError, "restarts"),
+        (np.ones((2, 2)), {"restarts": 1.5}, MussvTypeError, TypeError, "restarts"),
+        (np.ones((2, 2)), {"lower_iter": 0}, MussvInputError, ValueError, "lower_iter"),
+        (np.ones((2, 2)), {"lower": "yes"}, MussvTypeError, TypeError, "lower"),
+        (np.ones((2, 2)), {"rng": 5}, MussvTypeError, TypeError, "rng.*Generator"),
+        (np.ones((2, 2)), {"rng": np.random.RandomState(0)}, MussvTypeError, TypeError, "rng"),
+        (np.array([[1.0, np.inf], [0, 1]]), {}, MussvInputError, ValueError, "M.*finite"),
+        (_frd_with_nan(), {}, MussvInputError, ValueError, "M.*finite"),
+        (
+            ct.frd(np.ones((2, 2, 2), dtype=complex), [1.0, 2.0]),
+            {"omega": [1.0, 3.0]},
+            MussvInputError,
+            ValueError,
+            "omega.*differs",
+        ),
+        (np.full((2, 2), 1e308 + 1e308j), {}, MussvInputError, ValueError, "M.*overflows"),
+    ],
+)
+def test_bad_arguments(M, kwargs, exc, builtin, match):
+    with pytest.raises(exc, match=match) as info:
+        mussv(M, [[1, 1], [1, 1]], **kwargs)
+    assert isinstance(info.value, MuarcError) and isinstance(info.value, builtin)
+
+
+def test_valid_omega_forms_accepted():
+    rng = np.random.default_rng(7)
+    M = crandn(rng, 3, 2, 2)
+    r = mussv(M, [[1, 1], [1, 1]], omega=(0.0, 1, np.float32(2.5)))
+    np.testing.assert_array_equal(r.omega, [0.0, 1.0, 2.5])
+    assert r.peak_omega == r.omega[r.peak_index]
+    frd = ct.frd(np.moveaxis(M, 0, -1), [1.0, 2.0, 3.0])
+    assert mussv(frd, [[1, 1], [1, 1]], omega=[1.0, 2.0, 3.0]).omega.tolist() == [1, 2, 3]
+    rr = mussv(M[0], [[1, 1], [1, 1]], restarts=np.int64(0), rng=np.random.default_rng(1))
+    assert 0 < rr.lower <= rr.upper
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e-8, 1e8, 1e200])
+@pytest.mark.parametrize("blk", [[[1, 1], [2, 2]], [[1, 1], [1, 1], [1, 1]], [[2, 0], [1, 1]]])
+def test_complex_bounds_scale_invariant(blk, scale):
+    # μ(sM) = s μ(M); 1e200·M used to end in "SVD did not converge"
+    rng = np.random.default_rng(8)
+    bs = BlockStructure.from_matlab(blk)
+    M = crandn(rng, 2, *bs.m_shape)
+    r, rs = mussv(M, blk), mussv(scale * M, blk)
+    np.testing.assert_allclose(rs.upper / scale, r.upper, rtol=1e-9)
+    np.testing.assert_allclose(rs.lower / scale, r.lower, rtol=1e-6)
+    np.testing.assert_allclose(rs.D_left, r.D_left, rtol=1e-6, atol=1e-9)
+    for i in range(2):
+        A = rs.D_left[i] @ (scale * M[i]) @ np.linalg.inv(rs.D_right[i])
+        assert np.linalg.norm(A / scale, 2) == pytest.approx(rs.upper[i] / scale, rel=1e-9)
+        D = rs.delta[i] * scale  # Δ of s·M is Δ/s
+        assert np.linalg.norm(D, 2) == pytest.approx(scale / rs.lower[i], rel=1e-9)
+        smin = np.linalg.svd(np.eye(bs.m_shape[0]) - (scale * M[i]) @ rs.delta[i])[1][-1]
+        assert smin < 1e-9

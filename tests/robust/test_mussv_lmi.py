@@ -58,3 +58,60 @@ def test_lmi_import_error_message(monkeypatch):
     monkeypatch.setitem(sys.modules, "cvxpy", None)
     with pytest.raises(ImportError, match=r"install muarc\[lmi\]"):
         mu_lmi.lmi_upper_bound(np.eye(2), [[1, 1], [1, 1]])
+
+
+def test_lmi_bisection_ends_on_a_mu_zero_problem(monkeypatch):
+    # issue #11 item 7: with lo = 0 the stopping rule hi - lo > rtol*hi never held and the
+    # bisection halved hi until it underflowed (~1000 solves); now an absolute floor
+    pytest.importorskip("cvxpy")
+    from muarc.robust import mu_lmi
+
+    calls = []
+    feasible = mu_lmi._feasible
+    monkeypatch.setattr(mu_lmi, "_feasible", lambda *a: calls.append(a[3]) or feasible(*a))
+    rng = np.random.default_rng(1)
+    M = crandn(rng, 3, 3)  # no real eigenvalue: μ = 0 for a real repeated scalar δ I_3
+    assert np.all(np.abs(np.linalg.eigvals(M).imag) > 0.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        val = mu_lmi.lmi_upper_bound(M, [[-3, 0]])
+    assert 0.0 <= val <= 1e-8 * np.linalg.norm(M, 2)
+    assert len(calls) <= 40
+    assert mu_lmi.lmi_upper_bound(np.zeros((2, 2)), [[1, 1], [1, 1]]) == 0.0
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1e8, 1e200])
+def test_scaled_repeated_real_scalar_matches_lmi(scale):
+    # issue #11 item 7: 1e8·M with a real repeated scalar gave 0.774 where the LMI certifies
+    # <= 0.1; the bound of s·M must be s times the LMI optimum of M
+    pytest.importorskip("cvxpy")
+    from muarc.robust.mu_lmi import lmi_feasible
+
+    rng = np.random.default_rng(23)
+    blk = [[-2, 0], [1, 1]]
+    M = rng.standard_normal((3, 3))
+    up = mussv(scale * M, blk, lower=False).upper / scale
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert not lmi_feasible(M, blk, up * (1 - 1e-4))
+        assert lmi_feasible(M, blk, up * (1 + 1e-4))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"M": np.full((2, 2), np.nan)}, "M: expected a finite"),
+        ({"M": np.ones(2)}, "M: expected a finite 2-D"),
+        ({"rtol": 0.0}, "rtol"),
+        ({"atol": -1.0}, "atol"),
+    ],
+)
+def test_lmi_bad_input(kwargs, match):
+    pytest.importorskip("cvxpy")
+    from muarc.errors import MuarcError
+    from muarc.robust.mu_lmi import lmi_upper_bound
+
+    args = {"M": np.eye(2), "blk": [[1, 1], [1, 1]], **kwargs}
+    with pytest.raises(MuarcError, match=match) as info:
+        lmi_upper_bound(**args)
+    assert isinstance(info.value, ValueError)

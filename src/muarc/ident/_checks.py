@@ -28,3 +28,41 @@ def same_length(**arrays: np.ndarray) -> int:
         desc = ", ".join(f"{k}: {n}" for k, n in lengths.items())
         raise LengthMismatchError(f"records must have equal lengths, got {desc}")
     return next(iter(lengths.values()))
+
+
+def check_int(name: str, value: object, minimum: int, exc: type[Exception]) -> int:
+    """``value`` as an int ``>= minimum`` (ints, numpy ints and integral floats), else ``exc``."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise exc(f"{name} must be an integer >= {minimum}, got {value!r}")
+    f = float(value)
+    if not np.isfinite(f) or f != np.floor(f) or f < minimum:
+        raise exc(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(f)
+
+
+def check_real(
+    name: str,
+    value: object,
+    exc: type[Exception],
+    *,
+    lo: float = -np.inf,
+    hi: float = np.inf,
+    lo_open: bool = True,
+    hi_open: bool = True,
+    unit: str = "",
+) -> float:
+    """``value`` as a finite float in (lo, hi) (ends open unless told), else ``exc``."""
+    ok_type = isinstance(value, int | float | np.integer | np.floating) and not isinstance(
+        value, bool
+    )
+    f = float(value) if ok_type else np.nan
+    inside = (
+        np.isfinite(f) and (f > lo if lo_open else f >= lo) and (f < hi if hi_open else f <= hi)
+    )
+    if not inside:
+        left = "(" if lo_open else "["
+        right = ")" if hi_open else "]"
+        what = f"{left}{lo:g}, {hi:g}{right}"
+        u = f" {unit}" if unit else ""
+        raise exc(f"{name} must be a finite number in {what}{u}, got {value!r}")
+    return f

@@ -11,6 +11,8 @@ from muarc.errors import MuarcError
 __all__ = [
     "FitError",
     "IdentError",
+    "IdentInputError",
+    "IdentTypeError",
     "LengthMismatchError",
     "MultisineDesignError",
     "NonFiniteDataError",
@@ -20,6 +22,14 @@ __all__ = [
 
 class IdentError(MuarcError):
     """Base class of every error raised by :mod:`muarc.ident`."""
+
+
+class IdentInputError(IdentError, ValueError):
+    """An option of an identification function has an impossible value."""
+
+
+class IdentTypeError(IdentError, TypeError):
+    """An argument of an identification function has the wrong type."""
 
 
 class NonFiniteDataError(IdentError, ValueError):

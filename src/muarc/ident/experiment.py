@@ -30,7 +30,7 @@ import control as ct
 import numpy as np
 from scipy.linalg import expm
 
-from muarc.ident.errors import LengthMismatchError
+from muarc.ident.errors import IdentInputError, LengthMismatchError
 from muarc.plant.twin import DigitalTwin
 
 __all__ = [
@@ -73,7 +73,9 @@ def discretise_controller(
     if sys.isctime():
         sys = ct.c2d(sys, 1.0 / fs, "tustin")
     elif not math.isclose(float(sys.dt), 1.0 / fs, rel_tol=1e-9):
-        raise ValueError(f"discrete controller must have dt = 1/fs = {1.0 / fs:g} s, got {sys.dt}")
+        raise IdentInputError(
+            f"discrete controller must have dt = 1/fs = {1.0 / fs:g} s, got {sys.dt}"
+        )
     return (
         np.asarray(sys.A, float),
         np.asarray(sys.B, float).ravel(),
@@ -212,7 +214,7 @@ def simulate_closed_loop(
     """
     n_steps = int(n_steps)
     if n_steps < 1 or n_sub < 1:
-        raise ValueError(f"n_steps and n_sub must be >= 1, got {n_steps} and {n_sub}")
+        raise IdentInputError(f"n_steps and n_sub must be >= 1, got {n_steps} and {n_sub}")
     r = np.zeros(n_steps) if u_added is None else np.asarray(u_added, float)
     yr = np.zeros(n_steps) if y_ref is None else np.asarray(y_ref, float)
     if len(r) != n_steps or len(yr) != n_steps:
@@ -231,7 +233,7 @@ def simulate_closed_loop(
     noise = None
     if p.noise_std > 0:
         if rng is None:
-            raise ValueError("noise_std > 0 needs an rng (numpy.random.default_rng(seed))")
+            raise IdentInputError("noise_std > 0 needs an rng (numpy.random.default_rng(seed))")
         noise = rng.normal(0.0, p.noise_std, size=n_steps)
     q = p.encoder_resolution
     a1, a2 = p.split * p.Af, (1.0 - p.split) * p.Af

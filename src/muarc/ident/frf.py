@@ -35,7 +35,7 @@ import control as ct
 import numpy as np
 
 from muarc.ident._checks import finite_1d, same_length
-from muarc.ident.errors import PeriodMismatchError
+from muarc.ident.errors import IdentInputError, PeriodMismatchError
 from muarc.ident.experiment import ClosedLoopRecord, pd_controller, simulate_closed_loop
 from muarc.ident.multisine import Multisine
 from muarc.plant.twin import DigitalTwin
@@ -281,10 +281,10 @@ def measure_frf(
     total = int(n_periods) + int(n_transient_periods)
     u_added = excitation.repeat(total)
     if dither < 0:
-        raise ValueError(f"dither must be >= 0, got {dither}")
+        raise IdentInputError(f"dither must be >= 0, got {dither}")
     if dither > 0:
         if rng is None:
-            raise ValueError("dither > 0 needs an rng (numpy.random.default_rng(seed))")
+            raise IdentInputError("dither > 0 needs an rng (numpy.random.default_rng(seed))")
         u_added = u_added + rng.normal(0.0, dither, u_added.size)
     rec = simulate_closed_loop(
         twin, total * excitation.n_samples, excitation.fs, ctrl,

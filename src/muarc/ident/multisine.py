@@ -24,18 +24,29 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from muarc.ident.errors import MultisineDesignError
+from muarc.ident._checks import check_int, check_real, finite_1d
+from muarc.ident.errors import IdentTypeError, MultisineDesignError
 
 __all__ = ["Multisine", "crest_factor", "line_design", "multisine", "schroeder_phases"]
 
 
 def crest_factor(x: np.ndarray) -> float:
-    """Crest factor ``max|x| / rms(x)`` (1 for a square wave, sqrt 2 for a sine)."""
-    x = np.asarray(x, float)
-    rms = float(np.sqrt(np.mean(x**2)))
-    if rms == 0.0:
+    """Crest factor ``max|x| / rms(x)`` (1 for a square wave, sqrt 2 for a sine).
+
+    Examples
+    --------
+    >>> from muarc.ident import crest_factor
+    >>> crest_factor([1.0, -1.0, 1.0, -1.0])
+    1.0
+    """
+    x = finite_1d("x", x)
+    if x.size == 0:
+        raise MultisineDesignError("x: the crest factor needs at least one sample, found none")
+    peak = float(np.max(np.abs(x)))
+    if peak == 0.0:
         raise MultisineDesignError("crest factor of an all-zero signal is undefined")
-    return float(np.max(np.abs(x)) / rms)
+    y = x / peak  # scale before squaring: no overflow for any finite x
+    return float(1.0 / np.sqrt(np.mean(y * y)))
 
 
 def line_design(
@@ -69,10 +80,15 @@ def line_design(
     excited, detection : ndarray of int
         Bins excited, and the unexcited bins inside the band.
     """
-    if n_samples < 4:
-        raise MultisineDesignError(f"n_samples must be >= 4, got {n_samples}")
-    if not fs > 0:
-        raise MultisineDesignError(f"fs must be > 0, got {fs}")
+    n_samples = check_int("n_samples", n_samples, 4, MultisineDesignError)
+    fs = check_real("fs", fs, MultisineDesignError, lo=0.0, unit="Hz")
+    if rng is not None and not isinstance(rng, np.random.Generator):
+        raise IdentTypeError(
+            "rng must be a numpy.random.Generator (numpy.random.default_rng(seed)) or None, "
+            f"got {type(rng).__name__}"
+        )
+    f_min = check_real("f_min", f_min, MultisineDesignError, unit="Hz")
+    f_max = check_real("f_max", f_max, MultisineDesignError, unit="Hz")
     nyq = fs / 2.0
     df = fs / n_samples
     if not 0 < f_min <= f_max:
@@ -95,8 +111,7 @@ def line_design(
     elif kind == "random-odd":
         if rng is None:
             raise MultisineDesignError("random-odd design needs an rng")
-        if group < 2:
-            raise MultisineDesignError(f"group must be >= 2, got {group}")
+        group = check_int("group", group, 2, MultisineDesignError)
         odd = band[band % 2 == 1]
         keep = np.ones(odd.size, bool)
         for start in range(0, odd.size - group + 1, group):
@@ -226,6 +241,8 @@ def multisine(
     -------
     Multisine
     """
+    n_samples = check_int("n_samples", n_samples, 4, MultisineDesignError)
+    fs = check_real("fs", fs, MultisineDesignError, lo=0.0, unit="Hz")
     lines, detection = line_design(n_samples, fs, f_min, f_max, kind, group=group, rng=rng)
     f = lines * fs / n_samples
     amp = np.asarray(amplitude(f) if callable(amplitude) else amplitude, float)
@@ -250,7 +267,8 @@ def multisine(
     x = _synthesise(n_samples, lines, amp, phi)
     history = [crest_factor(x)]
     best_phi, best_cf = phi, history[0]
-    for _ in range(int(crest_iterations)):
+    n_iter = check_int("crest_iterations", crest_iterations, 0, MultisineDesignError)
+    for _ in range(n_iter):
         # clip the peaks, keep the phases the clipped signal has, restore the amplitudes
         peak = np.max(np.abs(x))
         xc = np.clip(x, -clip * peak, clip * peak)
@@ -262,8 +280,8 @@ def multisine(
             best_phi, best_cf = phi, cf
     x = _synthesise(n_samples, lines, amp, best_phi)
     if rms is not None:
-        if not rms > 0:
-            raise MultisineDesignError(f"rms must be > 0, got {rms}")
+        if isinstance(rms, bool) or not (isinstance(rms, int | float) and 0 < rms < np.inf):
+            raise MultisineDesignError(f"rms must be > 0 and finite (input units), got {rms!r}")
         scale = rms / np.sqrt(np.mean(x**2))
         amp, x = amp * scale, x * scale
     return Multisine(

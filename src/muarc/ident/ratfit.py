@@ -34,7 +34,7 @@ import control as ct
 import numpy as np
 from scipy.optimize import least_squares
 
-from muarc.ident._checks import finite_1d, same_length
+from muarc.ident._checks import check_int, check_real, finite_1d, same_length
 from muarc.ident.errors import FitError
 
 __all__ = [
@@ -286,12 +286,33 @@ class RationalFit:
 
 
 def _weights(H: np.ndarray, variance: np.ndarray | None, weight: np.ndarray | None) -> np.ndarray:
+    """Per-line weight ``1/std`` (variance given) or ``1/|H|``, times ``weight``."""
     if variance is not None:
-        w = 1.0 / np.sqrt(np.maximum(variance, np.finfo(float).tiny))
+        v = np.asarray(variance, float)
+        bad = ~(v > 0)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise FitError(
+                "variance must be > 0 at every line (weights 1/std), "
+                f"got {float(v[i])!r} at index {i}"
+            )
+        w = 1.0 / np.sqrt(v)
     else:
-        w = 1.0 / np.maximum(np.abs(H), np.finfo(float).tiny)
+        aH = np.abs(H)
+        zero = aH == 0
+        if zero.all():
+            raise FitError("H is zero at every line: there is nothing to fit")
+        if zero.any():
+            i = int(np.flatnonzero(zero)[0])
+            raise FitError(
+                f"H is zero at {int(zero.sum())} line(s), first at index {i}: the default "
+                "weight 1/|H| is undefined there; give variance (weights 1/std)"
+            )
+        w = 1.0 / aH
     if weight is not None:
         w = w * weight
+    if not np.all(np.isfinite(w)):
+        raise FitError("the line weights overflow: rescale H, variance or weight")
     return w
 
 
@@ -316,7 +337,16 @@ def _sk(
         # normal equations of the column-scaled problem: tall LAPACK solvers are slow under
         # thread oversubscription, and the (scaled) linear start needs no more accuracy
         As = Ar / scale
-        sol = np.linalg.lstsq(As.T @ As, As.T @ br, rcond=None)[0] / scale
+        if not (np.all(np.isfinite(As)) and np.all(np.isfinite(br))):
+            # LAPACK would print "DLASCL parameter number 4 had an illegal value" and fail
+            raise FitError(
+                f"the linear (Levy/SK) start overflows for n_zeros={nz}, n_poles={np_}: "
+                "lower the orders or narrow the band"
+            )
+        try:
+            sol = np.linalg.lstsq(As.T @ As, As.T @ br, rcond=None)[0] / scale
+        except np.linalg.LinAlgError as exc:
+            raise FitError(f"the linear (Levy/SK) start failed: {exc}") from None
         num = sol[: nz + 1]
         den = np.concatenate([sol[nz + 1 :], [1.0]])
         proots = np.roots(den[::-1])
@@ -390,10 +420,22 @@ def fit_rational(
     same_length(omega=omega, H=H)
     if np.any(omega <= 0):
         raise FitError("omega must be > 0 (rad/s)")
+    for name, val in (("n_zeros", n_zeros), ("n_poles", n_poles)):
+        if isinstance(val, bool) or not isinstance(val, int | np.integer):
+            raise FitError(f"{name} must be an integer (orders must be >= 0), got {val!r}")
+    n_zeros, n_poles = int(n_zeros), int(n_poles)
     if n_zeros < 0 or n_poles < 0:
         raise FitError(f"orders must be >= 0, got n_zeros={n_zeros}, n_poles={n_poles}")
     if n_zeros + len(fixed_poles) > n_poles + len(fixed_poles) + 1:
         raise FitError(f"improper factor: {n_zeros} zeros > {n_poles} poles + 1")
+    fixed_poles = tuple(check_real("fixed_poles", p, FitError) for p in fixed_poles)
+    if dc_gain is not None:
+        dc_gain = check_real("dc_gain", dc_gain, FitError)
+        if dc_gain == 0.0:
+            raise FitError("dc_gain must be nonzero (a zero DC gain is a zero at s = 0)")
+    if w0 is not None:
+        w0 = check_real("w0", w0, FitError, lo=0.0, unit="rad/s")
+    sk_iterations = check_int("sk_iterations", sk_iterations, 1, FitError)
     var = None if variance is None else finite_1d("variance", variance)
     wt = None if weight is None else finite_1d("weight", weight)
     kn = np.ones(len(H), complex) if known is None else finite_1d("known", known, complex_ok=True)
@@ -401,37 +443,82 @@ def fit_rational(
         omega=omega, H=H, **({} if var is None else {"variance": var}),
         **({} if wt is None else {"weight": wt}), known=kn,
     )  # fmt: skip
+    if wt is not None and np.any(wt < 0):
+        raise FitError("weight must be >= 0 at every line")
     m = np.ones(len(omega), bool)
     if band is not None:
-        m = (omega >= band[0]) & (omega <= band[1])
+        try:
+            lo, hi = band
+        except (TypeError, ValueError):
+            raise FitError(f"band must be a pair (lo, hi) in rad/s, got {band!r}") from None
+        lo = check_real("band[0]", lo, FitError, lo=0.0, lo_open=False, unit="rad/s")
+        hi = check_real("band[1]", hi, FitError, lo=lo, lo_open=False, unit="rad/s")
+        m = (omega >= lo) & (omega <= hi)
     n_par = n_zeros + n_poles + (dc_gain is None)
-    if m.sum() < n_par:
-        raise FitError(f"{int(m.sum())} lines in the band, need >= {n_par} for the orders given")
+    n_lines = int(m.sum())
+    if n_lines < 2 * n_par:
+        # two lines per free parameter: the Levy/SK start is in the monomial basis, whose
+        # numerical rank stops growing long before the count of real equations is reached
+        raise FitError(
+            f"{n_lines} lines in the band, need >= {2 * n_par} (two per free parameter) for "
+            f"n_zeros={n_zeros}, n_poles={n_poles}{'' if dc_gain is None else ', dc_gain'}"
+        )
     om, Hm, knm = omega[m], H[m], kn[m]
+    if np.any(knm == 0):
+        raise FitError("known must be nonzero at every line of the band (the fit targets H/known)")
     w = _weights(Hm, None if var is None else var[m], None if wt is None else wt[m])
+    # scale invariance: fit F_n = F c_k / c_h to H/c_h with known/c_k; F = F_n c_h / c_k
+    c_h = float(np.max(np.abs(Hm)))
+    c_k = float(np.max(np.abs(knm)))
+    ratio = c_h / c_k
+    if not (np.isfinite(ratio) and ratio > 0):
+        raise FitError(f"max|H| / max|known| = {ratio:g} is not representable")
+    Hn, knn = Hm / c_h, knm / c_k
+    wn = w * c_h  # wn (knn F_n - Hn) = w (kn F - H): costs and fit % are unchanged
     scale0 = float(np.sqrt(om.min() * om.max())) if w0 is None else float(w0)
     s = 1j * om
     fixed = np.ones_like(s)
     for p in fixed_poles:
         fixed = fixed / (s - p)
     # linear start on T = H / (known * fixed), weights transferred to T
-    T = Hm / (knm * fixed)
-    wT = w * np.abs(knm * fixed)
-    zq, pq, lead, hist = _sk(s / scale0, T, wT, n_zeros, n_poles, sk_iterations, True)
-    spec = FactorSpec(n_zeros, n_poles, tuple(float(p) for p in fixed_poles), dc_gain,
-                      minimum_phase, scale0)  # fmt: skip
-    fac = _Factor.from_roots(spec, zq * scale0, pq * scale0, lead)
+    T = Hn / (knn * fixed)
+    wT = wn * np.abs(knn * fixed)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        zq, pq, lead, hist = _sk(s / scale0, T, wT, n_zeros, n_poles, sk_iterations, True)
+    if not (np.all(np.isfinite(zq)) and np.all(np.isfinite(pq)) and np.isfinite(lead)):
+        raise FitError(
+            f"the linear (Levy/SK) start failed for n_zeros={n_zeros}, n_poles={n_poles}: "
+            "lower the orders or narrow the band"
+        )
+    dc_n = None if dc_gain is None else dc_gain / ratio
+    spec_n = FactorSpec(n_zeros, n_poles, fixed_poles, dc_n, minimum_phase, scale0)
+    fac_n = _Factor.from_roots(spec_n, zq * scale0, pq * scale0, lead)
     status = "converged"
-    x = fac.x0
+    x = fac_n.x0
     if refine:
-        res = refine_factors(om, Hm, [fac], weight=w, known=knm)
+        res = refine_factors(om, Hn, [fac_n], weight=wn, known=knn)
         x, hist = res[0][0], hist + list(res[1])
         status = res[2]
-    resp = knm * fac.evaluate(x, s)
+    # back to the units of H: the same sections, the gain times c_h / c_k
+    spec = FactorSpec(n_zeros, n_poles, fixed_poles, dc_gain, minimum_phase, scale0)
+    fac = _Factor(spec, fac_n.zf, fac_n.zs, fac_n.pf, fac_n.ps, fac_n.x0)
+    x = np.array(x, dtype=float)
+    if dc_gain is None:
+        x[-1] *= ratio
+    with np.errstate(over="ignore", invalid="ignore"):
+        resp = knm * fac.evaluate(x, s)
+    if not np.all(np.isfinite(resp)):
+        raise FitError(
+            f"the fitted model is not finite on the grid (n_zeros={n_zeros}, n_poles={n_poles}): "
+            "lower the orders or narrow the band"
+        )
     zeros, poles, gain = fac.zpk(x)
+    fitp = fit_percent(Hm, resp, w)
+    if not fitp > 0.0:
+        status = f"failed: fit {fitp:.3g} % (the model is no better than zero)"
     return RationalFit(
         tf=_zpk_tf(zeros, poles, gain), zeros=zeros, poles=poles, gain=gain, omega=om,
-        response=resp, fit_percent=fit_percent(Hm, resp, w), cost_history=tuple(hist),
+        response=resp, fit_percent=fitp, cost_history=tuple(hist),
         status=status, spec=spec,
     )  # fmt: skip
 

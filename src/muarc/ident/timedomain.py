@@ -30,7 +30,7 @@ import control as ct
 import numpy as np
 from scipy import signal
 
-from muarc.ident._checks import finite_1d, same_length
+from muarc.ident._checks import check_real, finite_1d, same_length
 from muarc.ident.errors import FitError
 
 __all__ = ["RigidBodyEstimate", "filter_lti", "fit_rigid_body", "held_to_samples"]
@@ -127,9 +127,16 @@ def fit_rigid_body(
     input_dynamics : control LTI, optional
         Known dynamics between ``u`` and the rigid-body force (DC gain 1).
     velocity_cutoff_hz : float
-        Cut-off of the zero-phase velocity smoother used inside ``Sf``.
+        Cut-off of the zero-phase velocity smoother used inside ``Sf`` (Hz), in
+        ``(0, fs/2)``.
     discard : float
-        Initial time (s) left out of the regression (filter start-up).
+        Initial time (s, >= 0) left out of the regression (filter start-up).
+
+    Raises
+    ------
+    FitError
+        A scalar option is not finite or out of range, too few samples remain
+        after ``discard``, or a regressor is identically zero.
 
     Returns
     -------
@@ -138,8 +145,13 @@ def fit_rigid_body(
     u = finite_1d("u", u)
     y = finite_1d("y", y)
     n = same_length(u=u, y=y)
-    if not fs > 0 or not tau_f > 0 or not beta > 0:
-        raise FitError(f"fs, tau_f and beta must be > 0, got {fs}, {tau_f}, {beta}")
+    fs = check_real("fs", fs, FitError, lo=0.0, unit="Hz")
+    tau_f = check_real("tau_f", tau_f, FitError, lo=0.0, unit="s")
+    beta = check_real("beta", beta, FitError, lo=0.0, unit="s/m")
+    velocity_cutoff_hz = check_real(
+        "velocity_cutoff_hz", velocity_cutoff_hz, FitError, lo=0.0, hi=fs / 2, unit="Hz"
+    )
+    discard = check_real("discard", discard, FitError, lo=0.0, lo_open=False, unit="s")
     first = round(discard * fs)
     if n - first < 10 * len(_NAMES):
         raise FitError(f"need >= {10 * len(_NAMES)} samples after the discard, got {n - first}")

@@ -28,7 +28,7 @@ import control as ct
 import numpy as np
 from scipy.optimize import least_squares
 
-from muarc.ident._checks import finite_1d, same_length
+from muarc.ident._checks import check_int, check_real, finite_1d, same_length
 from muarc.ident.errors import FitError
 from muarc.ident.ratfit import FactorSpec, _Factor, _factor_of, _zpk_tf, fit_rational
 
@@ -60,17 +60,51 @@ def error_bound(
     -------
     ndarray
         Non-negative bound per line.
+
+    Raises
+    ------
+    FitError
+        Unknown ``kind``; ``nominal`` zero at a line (multiplicative kinds);
+        negative ``variance``; ``k_sigma`` negative or not finite.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.ident import error_bound
+    >>> error_bound(np.array([1.1, 0.8]), np.array([1.0, 1.0]))
+    array([0.1, 0.2])
     """
+    if kind not in ("multiplicative", "input", "output", "additive"):
+        raise FitError(
+            f"kind must be 'multiplicative', 'input', 'output' or 'additive', got {kind!r}"
+        )
     H = finite_1d("H", H, complex_ok=True)
     nominal = finite_1d("nominal", nominal, complex_ok=True)
     same_length(H=H, nominal=nominal)
-    std = np.zeros(len(H)) if variance is None else np.sqrt(finite_1d("variance", variance))
-    same_length(H=H, variance=std)
-    if kind in ("multiplicative", "input", "output"):
-        return np.abs(H / nominal - 1.0) + k_sigma * std / np.abs(nominal)
+    k_sigma = check_real("k_sigma", k_sigma, FitError, lo=0.0, lo_open=False)
+    if variance is None:
+        std = np.zeros(len(H))
+    else:
+        var = finite_1d("variance", variance)
+        same_length(H=H, variance=var)
+        if np.any(var < 0):
+            i = int(np.flatnonzero(var < 0)[0])
+            raise FitError(
+                f"variance must be >= 0 at every line, got {float(var[i])!r} at index {i}"
+            )
+        std = np.sqrt(var)
     if kind == "additive":
         return np.abs(H - nominal) + k_sigma * std
-    raise FitError(f"kind must be 'multiplicative', 'input', 'output' or 'additive', got {kind!r}")
+    zero = nominal == 0
+    if zero.any():
+        i = int(np.flatnonzero(zero)[0])
+        raise FitError(
+            f"nominal is zero at {int(zero.sum())} line(s), first at index {i}: a "
+            "multiplicative error |H/nominal - 1| needs nominal != 0 (use kind='additive')"
+        )
+    with np.errstate(over="ignore"):
+        # |H/P - 1| may overflow to inf for a tiny nominal: an honest (unbounded) bound
+        return np.abs(H / nominal - 1.0) + k_sigma * std / np.abs(nominal)
 
 
 @dataclass(frozen=True)
@@ -246,9 +280,13 @@ def fit_uncertainty_weight(
         raise FitError("omega must be > 0 (rad/s)")
     if np.any(bound <= 0):
         raise FitError("bound must be > 0 at every frequency (a zero bound cannot be covered)")
-    orders = [int(order)] if order is not None else list(range(1, int(max_order) + 1))
-    if min(orders) < 0:
-        raise FitError(f"order must be >= 0, got {orders}")
+    if order is not None:
+        orders = [check_int("order", order, 0, FitError)]
+    else:
+        orders = list(range(1, check_int("max_order", max_order, 1, FitError) + 1))
+    n_bins = check_int("n_bins", n_bins, 1, FitError)
+    penalty = check_real("penalty", penalty, FitError, lo=0.0)
+    order_tol_db = check_real("order_tol_db", order_tol_db, FitError, lo=0.0, lo_open=False)
     wb, bb = _envelope(omega, bound, n_bins)
     logb = np.log(bb)
     results = []

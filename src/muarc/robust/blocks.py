@@ -13,6 +13,7 @@ into slices of length r_i.
 
 from __future__ import annotations
 
+import functools
 import itertools
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -200,22 +201,22 @@ class BlockStructure:
     def nblocks(self) -> int:
         return len(self.blocks)
 
-    @property
+    @functools.cached_property
     def out_sizes(self) -> tuple[int, ...]:
         """Block sizes on the output side of M (rows of M): c_i."""
         return tuple(b.cols for b in self.blocks)
 
-    @property
+    @functools.cached_property
     def in_sizes(self) -> tuple[int, ...]:
         """Block sizes on the input side of M (columns of M): r_i."""
         return tuple(b.rows for b in self.blocks)
 
-    @property
+    @functools.cached_property
     def m_shape(self) -> tuple[int, int]:
         """Required shape of M: (Σ c_i, Σ r_i)."""
         return (sum(self.out_sizes), sum(self.in_sizes))
 
-    @property
+    @functools.cached_property
     def delta_shape(self) -> tuple[int, int]:
         """Shape of Δ: (Σ r_i, Σ c_i)."""
         return (sum(self.in_sizes), sum(self.out_sizes))
@@ -225,11 +226,11 @@ class BlockStructure:
         edges = np.concatenate([[0], np.cumsum(sizes)]).astype(int)
         return tuple(slice(int(a), int(b)) for a, b in itertools.pairwise(edges))
 
-    @property
+    @functools.cached_property
     def out_slices(self) -> tuple[slice, ...]:
         return self._slices(self.out_sizes)
 
-    @property
+    @functools.cached_property
     def in_slices(self) -> tuple[slice, ...]:
         return self._slices(self.in_sizes)
 
@@ -243,15 +244,15 @@ class BlockStructure:
         """Block number of each column of M."""
         return np.repeat(np.arange(self.nblocks), self.in_sizes)
 
-    @property
+    @functools.cached_property
     def has_real(self) -> bool:
         return any(b.is_real for b in self.blocks)
 
-    @property
+    @functools.cached_property
     def all_real(self) -> bool:
         return all(b.is_real for b in self.blocks)
 
-    @property
+    @functools.cached_property
     def has_repeated_scalar(self) -> bool:
         """True if a scalar block with k > 1 exists (needs full D_i)."""
         return any(b.is_scalar and b.rows > 1 for b in self.blocks)

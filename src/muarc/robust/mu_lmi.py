@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from muarc.errors import MuarcInputError
 from muarc.robust.blocks import BlockStructure
 
 __all__ = ["lmi_feasible", "lmi_upper_bound"]
@@ -97,6 +98,7 @@ def lmi_upper_bound(
     blk,
     rtol: float = 1e-6,
     solver: str | None = "CLARABEL",
+    atol: float | None = None,
 ) -> float:
     """μ upper bound of one matrix M (n, m) by LMI bisection on β.
 
@@ -104,23 +106,61 @@ def lmi_upper_bound(
     ----------
     M : (n, m) complex matrix, n = Σ c_i, m = Σ r_i.
     blk : MATLAB-style block list or BlockStructure.
-    rtol : relative bisection tolerance on β.
+    rtol : relative bisection tolerance on β, in (0, 1).
     solver : cvxpy solver name.
+    atol : absolute tolerance on β (same units as M); default ``1e-9·σ̄(M)``.  The
+        bisection stops when ``hi − lo ≤ rtol·hi + atol``, so a problem with
+        μ = 0 ends after about log2(1/1e-9) ≈ 30 solves instead of running until
+        β underflows.
+
+    Returns
+    -------
+    float
+        The smallest β found feasible: ``atol`` when β = atol is already
+        feasible (e.g. μ = 0), 0.0 for M = 0.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.mu_lmi import lmi_upper_bound
+    >>> round(lmi_upper_bound(np.diag([1.0, 2.0]), [[1, 1], [1, 1]], rtol=1e-4), 3)
+    2.0
     """
     cp = _cvxpy()
     bs = BlockStructure.from_matlab(blk)
-    M = np.asarray(M, dtype=complex)
+    try:
+        M = np.asarray(M, dtype=complex)
+    except (TypeError, ValueError):
+        raise MuarcInputError(f"M: expected a complex matrix, found {type(M).__name__}") from None
+    if M.ndim != 2 or not np.all(np.isfinite(M)):
+        raise MuarcInputError(
+            f"M: expected a finite 2-D matrix, found shape {M.shape}"
+            + ("" if M.ndim != 2 else " with NaN or inf entries")
+        )
     bs.check_matrix_shape(M.shape)
-    hi = float(np.linalg.norm(M, 2)) * (1 + 1e-9) + 1e-300
-    if bs.has_real and hi > 0:
-        hi *= 1.0
+    if not (isinstance(rtol, int | float) and 0.0 < rtol < 1.0):
+        raise MuarcInputError(f"rtol: expected a number in (0, 1), found {rtol!r}")
+    smax = float(np.linalg.norm(M, 2))
+    if smax == 0.0:
+        return 0.0
+    if atol is None:
+        atol = 1e-9 * smax
+    elif not (isinstance(atol, int | float) and 0.0 < atol < np.inf):
+        raise MuarcInputError(f"atol: expected a positive finite number, found {atol!r}")
+    # the LMI is homogeneous: solve for M/σ̄(M) (well scaled for the solver), scale back
+    Mn = M / smax
+    atol_n = float(atol) / smax
+    hi = 1.0 + 1e-9
     lo = 0.0
-    if not _feasible(cp, M, bs, hi, solver):
+    if not _feasible(cp, Mn, bs, hi, solver):
         hi *= 1.01
-    while hi - lo > rtol * hi:
+    if _feasible(cp, Mn, bs, atol_n, solver):
+        return atol_n * smax
+    lo = atol_n
+    while hi - lo > rtol * hi + atol_n:
         mid = 0.5 * (lo + hi)
-        if _feasible(cp, M, bs, mid, solver):
+        if _feasible(cp, Mn, bs, mid, solver):
             hi = mid
         else:
             lo = mid
-    return hi
+    return hi * smax

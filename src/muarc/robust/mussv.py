@@ -12,16 +12,20 @@ from typing import Any
 import control as ct
 import numpy as np
 
-from muarc.errors import MuarcError
 from muarc.robust.blocks import BlockStructure, BlockStructureError
+from muarc.robust.errors import RobustError
 from muarc.robust.mu_lower import power_lower_bound
 from muarc.robust.mu_upper import complex_upper_bound
 
-__all__ = ["BlockStructureError", "MussvInputError", "MussvResult", "mussv"]
+__all__ = ["BlockStructureError", "MussvInputError", "MussvResult", "MussvTypeError", "mussv"]
 
 
-class MussvInputError(MuarcError, ValueError):
-    """M is not a finite complex (n, m) matrix, (nw, n, m) stack or FRD."""
+class MussvInputError(RobustError, ValueError):
+    """An argument of ``mussv`` has an impossible value (M not finite, bad omega, tol ...)."""
+
+
+class MussvTypeError(RobustError, TypeError):
+    """An argument of ``mussv`` has the wrong type (e.g. ``rng`` not a Generator)."""
 
 
 @dataclass(frozen=True)
@@ -81,44 +85,116 @@ class MussvResult:
     lower_converged: np.ndarray = field(repr=False)
 
 
+def _check_omega(omega: Any, nw: int) -> np.ndarray | None:
+    """Frequencies as a finite, nonnegative 1-D float array of length nw (or None)."""
+    if omega is None:
+        return None
+    if isinstance(omega, str | bytes):
+        raise MussvInputError(f"omega: expected {nw} frequencies in rad/s, found a string")
+    try:
+        om = np.asarray(omega, dtype=float)
+    except (TypeError, ValueError):
+        raise MussvInputError(
+            f"omega: expected {nw} real frequencies in rad/s, found {type(omega).__name__}"
+        ) from None
+    if om.ndim == 0:
+        om = om[None]
+    if om.ndim != 1:
+        raise MussvInputError(
+            f"omega: expected a 1-D array of {nw} frequencies, found shape {om.shape}"
+        )
+    if om.size != nw:
+        raise MussvInputError(
+            f"omega: expected {nw} frequencies (one per matrix), found {om.size}"
+        )
+    if not np.all(np.isfinite(om)) or np.any(om < 0):
+        bad = int(np.flatnonzero(~(np.isfinite(om) & (om >= 0)))[0])
+        raise MussvInputError(
+            f"omega: expected finite frequencies >= 0 rad/s, found {om[bad]!r} at index {bad}"
+        )
+    return om
+
+
 def _as_stack(M: Any, omega: Any) -> tuple[np.ndarray, bool, np.ndarray | None]:
     """(nw, n, m) stack, whether the input was a single matrix, frequencies."""
     if isinstance(M, ct.FrequencyResponseData):
         data = np.asarray(M.frdata if hasattr(M, "frdata") else M.fresp)
-        stack = np.moveaxis(data, -1, 0)
-        return np.asarray(stack, dtype=complex), False, np.asarray(M.omega, dtype=float)
-    if isinstance(M, ct.LTI):
+        stack = np.asarray(np.moveaxis(data, -1, 0), dtype=complex)
+        om = _check_omega(np.asarray(M.omega, dtype=float), stack.shape[0])
+        if omega is not None:
+            given = _check_omega(omega, stack.shape[0])
+            if not np.allclose(given, om, rtol=1e-12, atol=0.0):
+                raise MussvInputError(
+                    "omega: differs from the frequencies of the FrequencyResponseData M; "
+                    "pass omega=None to use those of M"
+                )
+        single = False
+    elif isinstance(M, ct.LTI):
         raise MussvInputError(
             f"M: expected an array or FrequencyResponseData, found {type(M).__name__}; "
             "evaluate it on a frequency grid first (control.frd(sys, omega))"
         )
-    try:
-        arr = np.asarray(M, dtype=complex)
-    except (TypeError, ValueError):
-        raise MussvInputError(
-            f"M: expected a complex (n, m) or (nw, n, m) array, found {type(M).__name__}"
-        ) from None
-    if arr.ndim == 2:
-        single, stack = True, arr[None]
-    elif arr.ndim == 3:
-        single, stack = False, arr
     else:
-        raise MussvInputError(
-            "M: expected a 2-D (n, m) or 3-D (nw, n, m) array, "
-            f"found {arr.ndim}-D shape {arr.shape}"
-        )
-    if 0 in stack.shape:
-        raise MussvInputError(f"M: expected nonempty dimensions, found shape {arr.shape}")
+        try:
+            arr = np.asarray(M, dtype=complex)
+        except (TypeError, ValueError):
+            raise MussvInputError(
+                f"M: expected a complex (n, m) or (nw, n, m) array, found {type(M).__name__}"
+            ) from None
+        if arr.ndim == 2:
+            single, stack = True, arr[None]
+        elif arr.ndim == 3:
+            single, stack = False, arr
+        else:
+            raise MussvInputError(
+                "M: expected a 2-D (n, m) or 3-D (nw, n, m) array, "
+                f"found {arr.ndim}-D shape {arr.shape}"
+            )
+        if 0 in stack.shape:
+            raise MussvInputError(f"M: expected nonempty dimensions, found shape {arr.shape}")
+        om = _check_omega(omega, stack.shape[0])
     if not np.all(np.isfinite(stack)):
         raise MussvInputError("M: expected finite entries, found NaN or inf")
-    om = None
-    if omega is not None:
-        om = np.asarray(omega, dtype=float).ravel()
-        if om.size != stack.shape[0]:
-            raise MussvInputError(
-                f"omega: expected {stack.shape[0]} frequencies (one per matrix), found {om.size}"
-            )
     return stack, single, om
+
+
+def _check_options(tol: Any, lower: Any, restarts: Any, lower_iter: Any, rng: Any) -> None:
+    """Validate the scalar options of ``mussv`` (each error names its argument)."""
+    if isinstance(tol, bool) or not isinstance(tol, int | float | np.integer | np.floating):
+        raise MussvTypeError(f"tol: expected a real number in (0, 1), found {tol!r}")
+    if not (0.0 < float(tol) < 1.0):
+        raise MussvInputError(f"tol: expected a real number in (0, 1), found {tol!r}")
+    if not isinstance(lower, bool | np.bool_):
+        raise MussvTypeError(f"lower: expected True or False, found {lower!r}")
+    for name, val, least in (("restarts", restarts, 0), ("lower_iter", lower_iter, 1)):
+        if isinstance(val, bool) or not isinstance(val, int | np.integer):
+            raise MussvTypeError(f"{name}: expected an integer >= {least}, found {val!r}")
+        if val < least:
+            raise MussvInputError(f"{name}: expected an integer >= {least}, found {val!r}")
+    if rng is not None and not isinstance(rng, np.random.Generator):
+        raise MussvTypeError(
+            "rng: expected a numpy.random.Generator (numpy.random.default_rng(seed)) or "
+            f"None, found {type(rng).__name__}"
+        )
+
+
+def _unit_scale(stack: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-frequency scale c_w = σ̄(M_w) and M_w / c_w, computed without overflow.
+
+    μ is positively homogeneous, μ(cM) = c μ(M), so the bounds are computed on
+    σ̄ = 1 matrices (the optimisers' tolerances and floors are absolute) and
+    scaled back; a zero matrix keeps c = 0.
+    """
+    big = np.max(np.maximum(np.abs(stack.real), np.abs(stack.imag)), axis=(1, 2))
+    pre = np.where(big > 0, big, 1.0)
+    M1 = stack / pre[:, None, None]  # entries of modulus ≤ √2: the SVD cannot overflow
+    s1 = np.linalg.svd(M1, compute_uv=False)[:, 0]
+    with np.errstate(over="ignore"):
+        c = np.where(big > 0, big * s1, 0.0)
+    if not np.all(np.isfinite(c)):
+        raise MussvInputError("M: entries too large, the largest singular value overflows")
+    Mn = M1 / np.where(s1 > 0, s1, 1.0)[:, None, None]
+    return c, Mn
 
 
 def mussv(
@@ -137,15 +213,15 @@ def mussv(
     Parameters
     ----------
     M : (n, m) complex array, (nw, n, m) stack over frequencies, or
-        control.FrequencyResponseData (then ``omega`` is taken from it).
+        control.FrequencyResponseData (then the frequencies are taken from it).
     blk : MATLAB-style block list, e.g. ``[[1, 1], [2, 2]]``: ``[r, c]`` complex
         full r×c block, ``[k, 0]`` complex repeated scalar, ``[-k, 0]`` real
         repeated scalar; or a BlockStructure.  M must be (Σc)×(Σr).
-    omega : frequencies (rad/s) of a stack, optional.
-    tol : relative tolerance of the upper-bound optimisation.
+    omega : frequencies (rad/s) of a stack, optional: finite, ≥ 0, one per matrix.
+    tol : relative tolerance of the upper-bound optimisation, in (0, 1).
     lower : compute the lower bound (power iteration); if False lower = 0.
-    restarts : random restarts of the power iteration.
-    lower_iter : power iterations per restart.
+    restarts : random restarts of the power iteration (≥ 0).
+    lower_iter : power iterations per restart (≥ 1).
     rng : random generator for the restarts (default: default_rng(0)).
 
     Returns
@@ -154,6 +230,9 @@ def mussv(
 
     Notes
     -----
+    Each matrix is first divided by its largest singular value (μ(cM) = c μ(M)),
+    so the bounds do not depend on the units of M: the bounds of s·M are s times
+    those of M for any s > 0 representable in float64.
     Complex structures: D-scaled upper bound (exact minimum for two blocks,
     smoothed BFGS otherwise, both agreeing with the LMI to ~1e-6 relative);
     power-iteration lower bound (Packard & Doyle 1993).  Structures with real
@@ -166,35 +245,52 @@ def mussv(
     BlockStructureError
         blk malformed or not matching the shape of M.
     MussvInputError
-        M of the wrong type/dimension or not finite.
+        M of the wrong type/dimension or not finite; omega not finite, negative,
+        not 1-D or of the wrong length; tol, restarts or lower_iter out of range.
+    MussvTypeError
+        tol, lower, restarts, lower_iter or rng of the wrong type.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust import mussv
+    >>> M = np.array([[1.0, 2.0], [0.5, 1.0]])
+    >>> r = mussv(M, [[1, 1], [1, 1]])
+    >>> round(r.upper, 6), round(r.lower, 6)  # two 1×1 blocks: μ = ρ(M) here
+    (2.0, 2.0)
+    >>> round(mussv(1e-200 * M, [[-1, 0], [1, 1]]).upper / 1e-200, 6)
+    2.0
     """
+    _check_options(tol, lower, restarts, lower_iter, rng)
     bs = BlockStructure.from_matlab(blk)
     stack, single, om = _as_stack(M, omega)
     bs.check_matrix_shape(stack.shape)
-    if not np.all(np.isfinite(stack)):
-        raise MussvInputError("M: expected finite entries, found NaN or inf")
     if rng is None:
         rng = np.random.default_rng(0)
+    scale, Mn = _unit_scale(stack)
     G = None
     if bs.has_real:
         from muarc.robust.mu_mixed import mixed_upper_bound
 
-        up = mixed_upper_bound(stack, bs, tol=tol)
-        G = up.G
+        up = mixed_upper_bound(Mn, bs, tol=float(tol))
+        G = up.G * scale[:, None, None]  # Mᴴ X M + j(G M − Mᴴ Gᴴ) ≼ β² X is 2-homogeneous
     else:
-        up = complex_upper_bound(stack, bs, tol=tol)
+        up = complex_upper_bound(Mn, bs, tol=float(tol))
+    upper = up.upper * scale
     nw = stack.shape[0]
     if lower:
         # start the power iteration from the top right singular vector of the
         # scaled matrix, mapped back (b = D_r⁻¹ v)
-        A = up.D_left @ stack @ np.linalg.inv(up.D_right)
+        A = up.D_left @ Mn @ np.linalg.inv(up.D_right)
         _, _, Vh = np.linalg.svd(A)
         b0 = np.linalg.solve(up.D_right, Vh[:, 0, :].conj()[..., None])[..., 0]
-        lo = power_lower_bound(stack, bs, rng, restarts=restarts, max_iter=lower_iter, init_b=b0)
+        lo = power_lower_bound(
+            Mn, bs, rng, restarts=int(restarts), max_iter=int(lower_iter), init_b=b0
+        )
         if bs.has_real:
             from muarc.robust.mu_lower import mixed_lower_bound
 
-            lo2 = mixed_lower_bound(stack, bs, rng, up.upper)
+            lo2 = mixed_lower_bound(Mn, bs, rng, up.upper)
             take = lo2.lower > lo.lower
             lo = type(lo)(
                 np.where(take, lo2.lower, lo.lower),
@@ -202,21 +298,27 @@ def mussv(
                 lo.iterations,
                 lo.converged,
             )
-        lo_val = np.minimum(lo.lower, up.upper)  # rounding: lower ≤ upper
-        delta, lo_it, lo_conv = lo.delta, lo.iterations, lo.converged
+        lo_val = np.minimum(lo.lower, up.upper) * scale  # rounding: lower ≤ upper
+        pos = scale > 0
+        with np.errstate(over="ignore"):
+            # det(I − (cM)(Δ/c)) = det(I − MΔ): Δ of s·M is Δ/s
+            delta = np.where(
+                pos[:, None, None], lo.delta / np.where(pos, scale, 1.0)[:, None, None], 0.0
+            )
+        lo_it, lo_conv = lo.iterations, lo.converged
     else:
         lo_val = np.zeros(nw)
         delta = np.zeros((nw, *bs.delta_shape), dtype=complex)
         lo_it = np.zeros(nw, dtype=int)
         lo_conv = np.zeros(nw, dtype=bool)
-    peak = int(np.argmax(up.upper))
+    peak = int(np.argmax(upper))
     peak_om = float(om[peak]) if om is not None else None
 
     def out(x: np.ndarray) -> Any:
         return x[0] if single else x
 
     return MussvResult(
-        upper=float(up.upper[0]) if single else np.asarray(up.upper, dtype=float),
+        upper=float(upper[0]) if single else np.asarray(upper, dtype=float),
         lower=float(lo_val[0]) if single else np.asarray(lo_val, dtype=float),
         d_scales=out(up.d_scales),
         D_left=out(up.D_left),

@@ -1,0 +1,106 @@
+"""Property tests: every ``mussv`` bound comes with a certificate that reproduces it.
+
+Upper bounds: complex structures σ̄(D_l M D_r⁻¹) = upper; structures with real
+blocks the D,G inequality Mᴴ X_l M + j(G M − Mᴴ Gᴴ) ≼ upper² X_r (Fan, Tits &
+Doyle 1991, Thm. 3.3).  Lower bounds: a structured Δ with ‖Δ‖ = 1/lower and
+I − MΔ singular.  Checked over random matrices and scales 1e-200 … 1e200
+(issue #11 item 7: the bounds must not depend on the units of M).
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from muarc.robust.blocks import BlockStructure
+from muarc.robust.mussv import mussv
+
+COMPLEX = [[[1, 1], [2, 2]], [[2, 1], [1, 3]], [[2, 0], [1, 1]], [[1, 1], [1, 1], [1, 1]]]
+MIXED = [[[-1, 0], [1, 1]], [[-1, 0], [2, 2]], [[-2, 0], [1, 1]], [[-1, 0], [-1, 0]]]
+
+
+def crandn(rng, *shape):
+    return rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
+
+
+def check_certificates(M, blk, r):
+    """Assert the certificates of ``r = mussv(M, blk)`` for one matrix (2-D M)."""
+    bs = BlockStructure.from_matlab(blk)
+    c = np.linalg.norm(M, 2)  # compare dimensionless quantities (M may be 1e±200)
+    assert 0.0 <= r.lower <= r.upper * (1 + 1e-9)
+    assert r.upper <= c * (1 + 1e-9)
+    Dl, Dr = r.D_left, r.D_right
+    if r.G is None:
+        scaled = Dl @ (M / c) @ np.linalg.inv(Dr)
+        assert np.linalg.norm(scaled, 2) == pytest.approx(r.upper / c, rel=1e-9)
+    else:
+        Mn, Gn, un = M / c, r.G / c, r.upper / c  # the inequality is 2-homogeneous in (M, G)
+        Xl, Xr = Dl.conj().T @ Dl, Dr.conj().T @ Dr
+        H = Mn.conj().T @ Xl @ Mn + 1j * (Gn @ Mn - Mn.conj().T @ Gn.conj().T) - un**2 * Xr
+        lam = np.linalg.eigvalsh(0.5 * (H + H.conj().T))
+        assert lam.max() <= 1e-6 * max(un**2, 1e-12) * np.linalg.norm(Xr, 2)
+    if r.lower > 0:
+        D = r.delta
+        assert bs.is_member(D * c)
+        assert np.linalg.norm(D, 2) == pytest.approx(1.0 / r.lower, rel=1e-7)
+        n = bs.m_shape[0]
+        smin = np.linalg.svd(np.eye(n) - M @ D, compute_uv=False)[-1]
+        assert smin <= 1e-7 * (1.0 + np.linalg.norm(M @ D, 2))
+    else:
+        assert np.all(r.delta == 0)
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    blk=st.sampled_from(COMPLEX + MIXED),
+    seed=st.integers(0, 2**31 - 1),
+    exponent=st.sampled_from([-200, -8, 0, 8, 200]),
+)
+def test_bounds_carry_certificates(blk, seed, exponent):
+    rng = np.random.default_rng(seed)
+    bs = BlockStructure.from_matlab(blk)
+    M = crandn(rng, *bs.m_shape) * 10.0**exponent
+    check_certificates(M, blk, mussv(M, blk, rng=np.random.default_rng(seed)))
+
+
+@pytest.mark.parametrize("blk", MIXED)
+def test_mixed_bounds_scale_invariant(blk):
+    # issue #11 item 7: 1e-200·M gave upper = lower = 0 (below a certified lower bound)
+    rng = np.random.default_rng(31)
+    bs = BlockStructure.from_matlab(blk)
+    M = crandn(rng, 2, *bs.m_shape)
+    if bs.all_real:
+        M = M.real  # a complex M has no real destabilising δ here: μ = 0 (checked elsewhere)
+    r = mussv(M, blk)
+    assert np.all(r.lower > 0)
+    for s in (1e-200, 1e8, 1e200):
+        rs = mussv(s * M, blk)
+        np.testing.assert_allclose(rs.upper / s, r.upper, rtol=1e-6)
+        np.testing.assert_allclose(rs.lower / s, r.lower, rtol=1e-6)
+        for i in range(2):
+            check_certificates(
+                s * M[i],
+                blk,
+                type(rs)(
+                    **{
+                        **rs.__dict__,
+                        "upper": rs.upper[i],
+                        "lower": rs.lower[i],
+                        "D_left": rs.D_left[i],
+                        "D_right": rs.D_right[i],
+                        "G": rs.G[i],
+                        "delta": rs.delta[i],
+                    }
+                ),
+            )
+
+
+def test_repeated_real_scalar_mu_zero_at_any_scale():
+    # issue #11 item 7: a complex M has no real eigenvalue, so μ = 0 for Δ = δI_3 (δ real);
+    # 1e8·M gave 0.774 (and took 300× longer) while the LMI certifies ≤ 0.1
+    rng = np.random.default_rng(1)
+    M = crandn(rng, 3, 3)
+    assert np.all(np.abs(np.linalg.eigvals(M).imag) > 0.1)
+    for s in (1.0, 1e-8, 1e8, 1e200):
+        r = mussv(s * M, [[-3, 0]])
+        assert r.upper == 0.0 and r.lower == 0.0
