@@ -1,16 +1,29 @@
-"""Benchmark: gap of the mixed D,G upper bound of ``mussv`` to the LMI optimum.
+"""Benchmark: gap of the mixed D,G upper bound to the LMI optimum, and its scale invariance.
 
-For N random complex matrices (standard complex normal entries, seed given)
-per structure with a repeated real scalar block, the fast D,G bound of
-``mussv(M, blk, lower=False)`` is compared with the optimum of the same D,G
-LMI (``muarc.robust.mu_lmi``, cvxpy/CLARABEL, Fan, Tits & Doyle 1991):
-one feasibility solve at ``upper·(1 − 1e-4)``; only where that is feasible
-(a gap) the LMI optimum is found by bisection to 1e-7 relative.  Also checks
-scale invariance: the bound of ``s·M`` for s = 1e-200, 1e8, 1e200, divided
-by s, against the bound of M.  Both run in the same process; timings are
-wall-clock of this process (the machine may be shared: compare ratios).
+For N random complex matrices (standard complex normal entries, ``--seed``)
+per structure with real blocks, two runs of ``mu_mixed.mixed_upper_bound`` on
+the σ̄-normalised stack (what ``mussv`` does) in the same process:
 
-Run:  python benchmarks/bench_mussv_mixed_gap.py [--n 100] [--seed 0]
+- ``polish``: the default (one smoothing chain with stage tolerance
+  ``STAGE_FTOL``, then the Dinkelbach polish in LMI coordinates);
+- ``former``: the method before the polish (``polish=False, stage_ftol=None``:
+  stages down to tau = 1e-9 and a second start from D = I for repeated
+  scalars).
+
+Reference: the optimum of the same D,G LMI (``muarc.robust.mu_lmi``,
+cvxpy/CLARABEL; Fan, Tits & Doyle 1991): one feasibility solve at
+``best·(1 − 1e-5)`` (best = the smaller of the two bounds that its own
+scalings certify: Mᴴ X_l M + j(G M − Mᴴ Gᴴ) − upper² X_r ≼ 1e-7 relative);
+only where it is feasible the LMI optimum is found by bisection to 1e-7
+relative, else the reference is ``best`` (gaps below 1e-5 are not resolved);
+an LMI optimum below the certified lower bound of ``mussv`` (a solver
+inaccuracy, seen when μ ≪ σ̄(M)) is raised to that lower bound.
+A bound below its reference by more than 1e-5 is not certified by its
+scalings (reported as "certified k/N").  Then ``mussv(s·M)`` for
+s = 1e-200, 1e8, 1e200 against ``mussv(M)`` (scale invariance).  Timings are
+wall-clock of this process; the machine may be shared: compare the ratio.
+
+Run:  python benchmarks/bench_mussv_mixed_gap.py [--n 100] [--seed 0] [--scales]
 """
 
 from __future__ import annotations
@@ -23,15 +36,26 @@ import numpy as np
 
 from muarc.robust.blocks import BlockStructure
 from muarc.robust.mu_lmi import lmi_feasible, lmi_upper_bound
+from muarc.robust.mu_mixed import mixed_upper_bound
 from muarc.robust.mussv import mussv
 
 STRUCTURES = [
     [[-2, 0], [1, 1]],
-    [[-2, 0]],
-    [[-3, 0]],
     [[-2, 0], [2, 2]],
     [[-2, 0], [-1, 0], [1, 1]],
+    [[-3, 0]],
+    [[-1, 0], [1, 1]],
 ]
+
+
+def certified(M: np.ndarray, r, i: int) -> bool:
+    """Mᴴ X_l M + j(G M − Mᴴ Gᴴ) ≼ upper² X_r (to 1e-7 relative) for matrix i."""
+    Xl = r.D_left[i].conj().T @ r.D_left[i]
+    Xr = r.D_right[i].conj().T @ r.D_right[i]
+    G, Mi = r.G[i], M[i]
+    H = Mi.conj().T @ Xl @ Mi + 1j * (G @ Mi - Mi.conj().T @ G.conj().T) - r.upper[i] ** 2 * Xr
+    lam = np.linalg.eigvalsh(0.5 * (H + H.conj().T))
+    return bool(lam.max() <= 1e-7 * max(r.upper[i] ** 2, 1e-12) * np.linalg.norm(Xr, 2))
 
 
 def main() -> None:
@@ -42,35 +66,58 @@ def main() -> None:
     args = ap.parse_args()
     warnings.simplefilter("ignore")
     rng = np.random.default_rng(args.seed)
-    mussv(np.eye(2), [[-2, 0]], lower=False)  # warm-up
+    mussv(np.eye(2), [[-2, 0]], lower=False)  # warm-up (imports)
     for blk in STRUCTURES:
-        n, m = BlockStructure.from_matlab(blk).m_shape
+        bs = BlockStructure.from_matlab(blk)
+        n, m = bs.m_shape
         M = rng.standard_normal((args.n, n, m)) + 1j * rng.standard_normal((args.n, n, m))
-        t0 = time.perf_counter()
-        up = np.asarray(mussv(M, blk, lower=False).upper)
-        t_fast = time.perf_counter() - t0
-        gaps = np.zeros(args.n)
+        if bs.all_real:
+            M = M.real.astype(complex)  # complex M has no real destabilising δ: μ = 0
+        M /= np.linalg.norm(M, 2, axis=(1, 2))[:, None, None]
+        runs, times = {}, {}
+        for name, kw in (("polish", {}), ("former", {"polish": False, "stage_ftol": None})):
+            t0 = time.perf_counter()
+            runs[name] = mixed_upper_bound(M, bs, **kw)
+            times[name] = time.perf_counter() - t0
+        cert = {k: np.array([certified(M, r, i) for i in range(args.n)]) for k, r in runs.items()}
+        # reference: the smaller *certified* bound, refined by the LMI where it is not tight
+        best = np.minimum(
+            *(np.where(cert[k], r.upper, np.inf) for k, r in runs.items())
+        )  # fmt: skip
+        ref = best.copy()
         t0 = time.perf_counter()
         for i in range(args.n):
-            if up[i] > 0 and lmi_feasible(M[i], blk, up[i] * (1 - 1e-4)):
-                ref = lmi_upper_bound(M[i], blk, rtol=1e-7)
-                gaps[i] = up[i] / ref - 1.0
-            elif up[i] == 0 and not lmi_feasible(M[i], blk, 0.0):
-                gaps[i] = -np.inf  # bound 0 must be certified
+            if best[i] > 0 and lmi_feasible(M[i], blk, best[i] * (1 - 1e-5)):
+                ref[i] = lmi_upper_bound(M[i], blk, rtol=1e-7)
+        # the LMI optimum is an upper bound of μ: one below a certified lower bound (Δ with
+        # det(I − MΔ) = 0) is a solver inaccuracy (seen for μ ≈ 0.02 σ̄(M)): clip it there
+        lower = np.asarray(mussv(M, blk).lower)
+        n_clip = int(np.sum(ref < lower))
+        ref = np.maximum(ref, lower)
         t_lmi = time.perf_counter() - t0
-        bad = gaps > 0
         print(
-            f"{blk!s:28s} N={args.n}: above LMI by >1e-4 in {int(bad.sum())} "
-            f"(max {gaps.max():.2e}); zero bounds uncertified {int(np.isinf(gaps).sum())}; "
-            f"mussv {t_fast:.2f} s for the stack, LMI checks {t_lmi:.1f} s"
+            f"{blk!s:28s} N={args.n}  (LMI reference {t_lmi:.0f} s; {n_clip} LMI optima "
+            "below the certified lower bound, clipped to it)"
         )
+        for name, r in runs.items():
+            gap = np.where(ref > 0, r.upper / np.where(ref > 0, ref, 1.0) - 1.0, 0.0)
+            ok = int(cert[name].sum())
+            print(
+                f"    {name:6s}: gap > 1e-5: {int((gap > 1e-5).sum()):3d}, > 1e-4: "
+                f"{int((gap > 1e-4).sum()):3d}, max {gap.max():.1e}; certified {ok}/{args.n}; "
+                f"{times[name]:.1f} s ({times[name] / times['polish']:.2f}x polish)"
+            )
         if args.scales:
+            M0 = M[:10]
+            r0 = mussv(M0, blk)
             for s in (1e-200, 1e8, 1e200):
                 t0 = time.perf_counter()
-                us = np.asarray(mussv(s * M[:10], blk, lower=False).upper) / s
+                rs = mussv(s * M0, blk)
                 dt = time.perf_counter() - t0
-                err = np.max(np.abs(us - up[:10]) / np.maximum(up[:10], 1e-300))
-                print(f"    scale {s:.0e}: max rel. change of upper/s {err:.1e}, {dt:.2f} s")
+                up = np.max(np.abs(rs.upper / s - r0.upper) / np.maximum(r0.upper, 1e-300))
+                lo = np.max(np.abs(rs.lower / s - r0.lower) / np.maximum(r0.lower, 1e-300))
+                print(f"    mussv(s·M), s = {s:.0e}: max rel. change upper {up:.1e}, lower "
+                      f"{lo:.1e} ({dt:.1f} s for 10)")  # fmt: skip
 
 
 if __name__ == "__main__":

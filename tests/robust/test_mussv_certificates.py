@@ -104,3 +104,72 @@ def test_repeated_real_scalar_mu_zero_at_any_scale():
     for s in (1.0, 1e-8, 1e8, 1e200):
         r = mussv(s * M, [[-3, 0]])
         assert r.upper == 0.0 and r.lower == 0.0
+
+
+def _issue11_case(name):
+    if name == "complex, seed 31":
+        return crandn(np.random.default_rng(31), 2, 3, 3)[0]
+    return np.random.default_rng(23).standard_normal((3, 3))
+
+
+@pytest.mark.parametrize(
+    ("case", "mu"),
+    [
+        # μ = upper = lower = 2.1209001927 (cvxpy LMI optimum 2.1209003); before the fix
+        # (23519f9) 1e-200·M gave upper = lower = 0 and 1e200·M "Eigenvalues did not converge"
+        ("complex, seed 31", 2.1209001927),
+        # μ = 1.3891371907 (LMI 1.3891372387, Δ = 0.7199·diag(−1, −1, 1) makes I − MΔ
+        # singular); before the fix M gave upper 0.8405 (below μ; the lower bound was
+        # clipped to it), 1e8·M gave upper 1.38914 / lower 1.3604, 1e-200·M gave 0 / 0
+        ("real, seed 23", 1.3891371907),
+    ],
+)
+def test_issue11_mixed_bounds_numbers(case, mu):
+    blk = [[-2, 0], [1, 1]]
+    M = _issue11_case(case)
+    for s in (1.0, 1e-200, 1e8):
+        r = mussv(s * M, blk)
+        assert r.upper / s == pytest.approx(mu, rel=1e-8)
+        assert r.lower / s == pytest.approx(mu, rel=1e-8)
+
+
+@settings(max_examples=6, deadline=None)
+@given(
+    blk=st.sampled_from([*MIXED, [[-1, 0], [1, 1], [1, 1]]]),
+    seed=st.integers(0, 2**31 - 1),
+    exponent=st.sampled_from([-200, 0, 8, 200]),
+    real=st.booleans(),
+)
+def test_upper_never_below_a_certified_lower_bound(blk, seed, exponent, real):
+    # issue #11 item 7: an upper bound below μ (seen: 0.8405 < 1.3891) is hidden by the
+    # clip lower ≤ upper in mussv, so the lower bound here is 1/‖Δ‖ of Δ checked
+    # independently (structured, I − MΔ singular), plus real eigenvalues λ of M Δ_k for
+    # random structured Δ_k (then δ = 1/λ makes I − M Δ_k/λ singular: μ ≥ |λ|/‖Δ_k‖)
+    rng = np.random.default_rng(seed)
+    bs = BlockStructure.from_matlab(blk)
+    M = rng.standard_normal(bs.m_shape) if real else crandn(rng, *bs.m_shape)
+    M = M * 10.0**exponent
+    c = np.linalg.norm(M, 2)
+    r = mussv(M, blk, rng=np.random.default_rng(seed))
+    lowers = [0.0]
+    D = r.delta * c
+    if np.any(D != 0):
+        n = bs.m_shape[0]
+        assert bs.is_member(D)
+        assert np.linalg.svd(np.eye(n) - (M / c) @ D, compute_uv=False)[-1] < 1e-7
+        lowers.append(1.0 / np.linalg.norm(D, 2))
+    for _ in range(20):
+        parts = []
+        for b in bs.blocks:
+            if b.is_real:
+                parts.append(rng.uniform(-1, 1) * np.eye(b.rows))
+            elif b.is_scalar:
+                parts.append(complex(*rng.standard_normal(2)) * np.eye(b.rows))
+            else:
+                parts.append(crandn(rng, b.rows, b.cols))
+        Dk = bs.assemble_delta(parts)
+        lam = np.linalg.eigvals((M / c) @ Dk)
+        lam = lam[np.abs(lam.imag) <= 1e-12 * np.abs(lam)]
+        if lam.size:
+            lowers.append(np.abs(lam).max() / np.linalg.norm(Dk, 2))
+    assert r.upper / c >= max(lowers) * (1 - 1e-9)

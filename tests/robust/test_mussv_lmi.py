@@ -115,3 +115,38 @@ def test_lmi_bad_input(kwargs, match):
     with pytest.raises(MuarcError, match=match) as info:
         lmi_upper_bound(**args)
     assert isinstance(info.value, ValueError)
+
+
+def _singular_x_cases():
+    # random matrices (seed 0, the 5th stack drawn by benchmarks/bench_mussv_mixed_gap.py
+    # before it was revised) where the optimal X of the repeated real scalar is singular:
+    # the former D,G search stopped 2.1e-3 (#67) and 1.5e-4 (#84) above the LMI optimum
+    rng = np.random.default_rng(0)
+    for shape in ((100, 3, 3), (100, 2, 2), (100, 3, 3), (100, 4, 4)):
+        rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
+    M = rng.standard_normal((100, 4, 4)) + 1j * rng.standard_normal((100, 4, 4))
+    return M[[67, 84]]
+
+
+def test_polish_reaches_singular_x_optimum():
+    pytest.importorskip("cvxpy")
+    from muarc.robust.mu_lmi import lmi_feasible
+    from muarc.robust.mu_mixed import mixed_upper_bound
+
+    blk = [[-2, 0], [-1, 0], [1, 1]]
+    M = _singular_x_cases()
+    M = M / np.linalg.norm(M, 2, axis=(1, 2))[:, None, None]
+    bs = BlockStructure.from_matlab(blk)
+    r = mussv(M, blk, lower=False)
+    former = mixed_upper_bound(M, bs, polish=False, stage_ftol=None).upper
+    assert np.all(r.upper < former * (1 - 1e-4))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for Mi, up in zip(M, r.upper, strict=True):
+            assert not lmi_feasible(Mi, blk, up * (1 - 1e-5))
+            assert lmi_feasible(Mi, blk, up * (1 + 1e-5))
+    # the returned scalings are nonsingular (a singular X certifies nothing on its null
+    # space) although the optimum of case #67 has X of the repeated block singular
+    X0 = r.D_left[:, :2, :2].conj().transpose(0, 2, 1) @ r.D_left[:, :2, :2]
+    assert np.linalg.cond(X0[0]) > 1e4
+    assert np.all(np.linalg.eigvalsh(r.D_left) > 0) and np.all(r.d_scales > 0)

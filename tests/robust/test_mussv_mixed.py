@@ -89,9 +89,9 @@ def test_mixed_invariants(blk, seed, alpha):
     rng = np.random.default_rng(seed)
     bs = BlockStructure.from_matlab(blk)
     n, m = bs.m_shape
-    # Known gap (documented in mu_mixed): with a REPEATED real scalar the D,G
-    # search can stop in a local minimum, about 1 % of random cases up to ~5e-3
-    # above the LMI optimum, so invariance holds to that level only there.
+    # With a REPEATED real scalar the former D,G search could stop up to ~5e-3 above
+    # the LMI optimum (where the optimal X is singular); the polish in LMI coordinates
+    # closes that (test_repeated_real_invariance_is_tight), this keeps the old bound.
     rel = 1e-2 if any(b.is_real and b.rows > 1 for b in bs.blocks) else 1e-4
     M = crandn(rng, n, m)
     r = mussv(M, blk)
@@ -121,3 +121,29 @@ def test_purely_real_structure_complex_matrix():
         assert bs.is_member(D) and np.all(np.abs(D.imag) < 1e-12)
         assert np.linalg.norm(D, 2) == pytest.approx(1 / r.lower[i], rel=1e-9)
         assert abs(np.linalg.det(np.eye(2) - M[i] @ D)) < 1e-9
+
+
+def test_zero_matrices_in_a_mixed_stack():
+    # the per-frequency normalisation keeps a zero matrix at bounds 0 (and Δ = 0)
+    rng = np.random.default_rng(15)
+    M = crandn(rng, 3, 3, 3)
+    M[1] = 0.0
+    r = mussv(M, [[-2, 0], [1, 1]])
+    assert r.upper[1] == 0.0 and r.lower[1] == 0.0 and np.all(r.delta[1] == 0)
+    assert np.all(r.upper[[0, 2]] > 0) and np.all(np.isfinite(r.D_left))
+
+
+@settings(max_examples=3, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.floats(min_value=0.1, max_value=10.0))
+def test_repeated_real_invariance_is_tight(seed, alpha):
+    # the D,G bound is invariant under M -> αM/|α| and commuting D-scalings; after the
+    # polish the repeated-real case holds to 1e-5 (it was 1e-2 before, see above)
+    blk = [[-2, 0], [1, 1]]
+    rng = np.random.default_rng(seed)
+    M = crandn(rng, 3, 3)
+    r = mussv(M, blk, lower=False)
+    ra = mussv(alpha * M, blk, lower=False)
+    assert ra.upper == pytest.approx(alpha * r.upper, rel=1e-5, abs=1e-12)
+    D = np.diag(np.repeat(np.exp(rng.uniform(-1.5, 1.5, 2)), [2, 1]))
+    rd = mussv(D @ M @ np.linalg.inv(D), blk, lower=False)
+    assert rd.upper == pytest.approx(r.upper, rel=1e-5, abs=1e-12)

@@ -14,7 +14,11 @@ this is the eigenvalue problem
 which is solved here with the batched BFGS of ``batched_bfgs`` on a
 log-sum-exp smoothing of λ_max whose temperature is driven to zero
 (derivatives from the eigenvectors: dλ_j = x_jᴴ dH x_j).  A negative λ_max
-certifies μ = 0.
+certifies μ = 0.  These coordinates need D⁻¹; where the optimal X = DᴴD is
+singular (repeated real scalars) the search slows down before the optimum,
+so the bound is finished in the LMI coordinates (``mu_mixed_polish``).
+``mussv`` calls this on matrices normalised to σ̄(M) = 1 (the temperatures
+and tolerances are relative, the floors are not).
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ import numpy as np
 
 from muarc.robust.batched_bfgs import BfgsState, batched_bfgs
 from muarc.robust.blocks import BlockStructure
+from muarc.robust.mu_mixed_polish import polish_dg
 from muarc.robust.mu_upper import _Param, osborne_log_scales, spectral_derivative
 
 __all__ = ["MixedUpperResult", "mixed_upper_bound"]
@@ -163,7 +168,13 @@ def _evaluate(
     return phi, value, grad
 
 
-def _smoothing_chain(M, dpar, gpar, s0, tol, max_iter) -> BfgsState:
+#: smoothing schedule: temperature tau·β² from 1e-1 down by 10× per stage; each stage
+#: stops when phi decreases by less than STAGE_FTOL·tau·β² (a stage's minimiser is only
+#: within ~tau of the bound, the last one is finished by the polish in LMI coordinates)
+STAGE_FTOL = 1e-3
+
+
+def _smoothing_chain(M, dpar, gpar, s0, tol, max_iter, stage_ftol=None) -> BfgsState:
     """Batched BFGS on the smoothed D,G objective, sharpened in stages, from ``s0``."""
     nw = M.shape[0]
     th0 = np.concatenate([dpar.initial(s0), np.zeros((nw, gpar.size))], axis=1)
@@ -175,45 +186,72 @@ def _smoothing_chain(M, dpar, gpar, s0, tol, max_iter) -> BfgsState:
         np.zeros(nw, dtype=bool),
     )
     scale = np.maximum(state.best_value**2, 1e-300)
-    for tau in (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9):
+    tau_min = 1e-9 if stage_ftol is None else max(1e-9, 1e-2 * tol)
+    tau = 1e-1
+    while tau >= tau_min * (1 - 1e-9):
         temp = tau * scale
 
         def fun(idx, th, need_grad, temp=temp):
             return _evaluate(M[idx], dpar, gpar, th, temp[idx], need_grad)
 
-        state = batched_bfgs(
-            fun,
-            state,
-            max_iter,
-            ftol=1e-4 * tol * tau * scale,
-            stop=lambda v: v <= 0.0,
-        )
+        ftol = (1e-4 * tol if stage_ftol is None else stage_ftol) * tau * scale
+        state = batched_bfgs(fun, state, max_iter, ftol=ftol, stop=lambda v: v <= 0.0)
         scale = np.maximum(state.best_value**2, 1e-300)
+        tau *= 0.1
     return state
 
 
+def _d_scales(bs: BlockStructure, Dl: np.ndarray) -> np.ndarray:
+    """d_i = |det D_i|^(1/k_i) per block (k_i = 1 on full blocks), d_last = 1."""
+    logd = np.zeros((Dl.shape[0], bs.nblocks))
+    for i, (b, so) in enumerate(zip(bs.blocks, bs.out_slices, strict=True)):
+        Di = (
+            Dl[:, so, so]
+            if b.is_scalar
+            else Dl[:, so.start : so.start + 1, so.start : so.start + 1]
+        )
+        logd[:, i] = np.linalg.slogdet(Di)[1] / Di.shape[-1]
+    return np.exp(logd - logd[:, -1:])
+
+
 def mixed_upper_bound(
-    M: np.ndarray, bs: BlockStructure, tol: float = 1e-6, max_iter: int = 200
+    M: np.ndarray,
+    bs: BlockStructure,
+    tol: float = 1e-6,
+    max_iter: int = 200,
+    polish: bool = True,
+    stage_ftol: float | None = STAGE_FTOL,
 ) -> MixedUpperResult:
     """D,G upper bound of mixed μ for a stack M (nw, n, m).
 
     Parameters
     ----------
-    M : (nw, n, m) complex stack, n = Σ c_i, m = Σ r_i.
+    M : (nw, n, m) complex stack, n = Σ c_i, m = Σ r_i (best with σ̄(M) ≈ 1:
+        ``mussv`` normalises before calling).
     bs : block structure with at least one real block (works without, then G = 0).
     tol : relative tolerance target of the bound.
     max_iter : BFGS iterations per smoothing stage.
+    polish : finish with the Dinkelbach iteration of ``mu_mixed_polish`` in the
+        LMI coordinates (X = DᴴD, G), which reaches optima with a singular X
+        (False: the former method, with a second start from D = I for repeated
+        scalar blocks; measured in ``benchmarks/bench_mussv_mixed_gap.py``).
+    stage_ftol : stage stopping rule (see ``STAGE_FTOL``); None: the former
+        schedule (stages to tau = 1e-9, each to a decrease of 1e-4·tol·tau·β²).
+
+    Returns
+    -------
+    MixedUpperResult
+        ``upper`` with its certificate ``(D_left, D_right, G)`` in the
+        coordinates of M: Mᴴ X_l M + j(G M − Mᴴ Gᴴ) ≼ upper² X_r, X = Dᴴ D.
     """
     M = np.asarray(M, dtype=complex)
     dpar, gpar = _Param(bs), _GParam(bs)
     s0 = osborne_log_scales(M, bs)
-    state = _smoothing_chain(M, dpar, gpar, s0, tol, max_iter)
-    if any(b.is_scalar and b.rows > 1 for b in bs.blocks):
-        # with repeated scalar blocks the exp-parametrised D is not convex in its
-        # parameters and one start can end in a local minimum (seen: 0.4 % above
-        # the LMI optimum): restart from D = I, keep the better per frequency.
-        # Known gap: about 1 % of random cases still end up to ~5e-3 above the LMI.
-        other = _smoothing_chain(M, dpar, gpar, np.zeros_like(s0), tol, max_iter)
+    state = _smoothing_chain(M, dpar, gpar, s0, tol, max_iter, stage_ftol)
+    if not polish and bs.has_repeated_scalar:
+        # without the polish: with repeated scalar blocks one start can end in a poor
+        # point (seen: 0.4 % above the LMI optimum): restart from D = I, keep the better
+        other = _smoothing_chain(M, dpar, gpar, np.zeros_like(s0), tol, max_iter, stage_ftol)
         better = other.best_value < state.best_value
         state = BfgsState(
             np.where(better[:, None], other.theta, state.theta),
@@ -227,4 +265,10 @@ def mixed_upper_bound(
     Dl, Dr, _, d = dpar.matrices(th[:, :nd])
     Gt = gpar.matrix(th[:, nd:])
     G = Dr.conj().transpose(0, 2, 1) @ Gt @ Dl  # G = D_rᴴ G̃ D_l
-    return MixedUpperResult(state.best_value, d, Dl, Dr, G, state.iterations, state.converged)
+    upper = state.best_value
+    if polish:
+        upper, Dl, Dr, G, changed = polish_dg(M, bs, Dl, Dr, G, upper, tol=tol)
+        if changed.any():
+            d = d.copy()
+            d[changed] = _d_scales(bs, Dl[changed])
+    return MixedUpperResult(upper, d, Dl, Dr, G, state.iterations, state.converged)

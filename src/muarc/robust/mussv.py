@@ -236,9 +236,12 @@ def mussv(
     Complex structures: D-scaled upper bound (exact minimum for two blocks,
     smoothed BFGS otherwise, both agreeing with the LMI to ~1e-6 relative);
     power-iteration lower bound (Packard & Doyle 1993).  Structures with real
-    blocks: D,G upper bound (Fan, Tits & Doyle 1991); lower bound from the
-    power iteration plus a scan that closes the real loops (see
-    ``mu_lower.mixed_lower_bound``).  Every lower bound is certified by its Δ.
+    blocks: D,G upper bound (Fan, Tits & Doyle 1991), searched in the scaled
+    coordinates D M D⁻¹ and finished in the LMI coordinates (X = DᴴD, G) by a
+    Dinkelbach iteration that also reaches optima with a singular X
+    (``mu_mixed_polish``); lower bound from the power iteration plus a scan
+    that closes the real loops (see ``mu_lower.mixed_lower_bound``).  Every
+    upper bound is certified by its scalings and every lower bound by its Δ.
 
     Raises
     ------
@@ -281,9 +284,11 @@ def mussv(
     if lower:
         # start the power iteration from the top right singular vector of the
         # scaled matrix, mapped back (b = D_r⁻¹ v)
-        A = up.D_left @ Mn @ np.linalg.inv(up.D_right)
+        # (pinv: the polished D,G scalings may be nearly singular, see mu_mixed_polish)
+        Dri = np.linalg.pinv(up.D_right)
+        A = up.D_left @ Mn @ Dri
         _, _, Vh = np.linalg.svd(A)
-        b0 = np.linalg.solve(up.D_right, Vh[:, 0, :].conj()[..., None])[..., 0]
+        b0 = (Dri @ Vh[:, 0, :].conj()[..., None])[..., 0]
         lo = power_lower_bound(
             Mn, bs, rng, restarts=int(restarts), max_iter=int(lower_iter), init_b=b0
         )
