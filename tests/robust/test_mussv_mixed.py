@@ -147,3 +147,21 @@ def test_repeated_real_invariance_is_tight(seed, alpha):
     D = np.diag(np.repeat(np.exp(rng.uniform(-1.5, 1.5, 2)), [2, 1]))
     rd = mussv(D @ M @ np.linalg.inv(D), blk, lower=False)
     assert rd.upper == pytest.approx(r.upper, rel=1e-5, abs=1e-12)
+
+
+def test_mixed_upper_bound_kernel_is_scale_invariant():
+    # issue #11 item 7 for direct callers of the kernel (D-G-K synthesis): the bound of
+    # s·M is s times that of M, D is unchanged and G scales like M
+    from muarc.robust.mu_mixed import mixed_upper_bound
+
+    bs = BlockStructure.from_matlab([[-2, 0], [1, 1]])
+    M = np.random.default_rng(23).standard_normal((1, 3, 3))
+    r = mixed_upper_bound(M, bs)
+    assert r.upper[0] == pytest.approx(1.3891371907, rel=1e-8)
+    for s in (1e-200, 1e200):
+        rs = mixed_upper_bound(s * M, bs)
+        assert rs.upper[0] / s == pytest.approx(r.upper[0], rel=1e-9)
+        # the optimal scalings are not unique (flat directions): rounding of the
+        # normalised M moves them by ~3e-7 relative while the bound agrees to 1e-9
+        np.testing.assert_allclose(rs.D_left, r.D_left, rtol=1e-5, atol=1e-9)
+        np.testing.assert_allclose(rs.G / s, r.G, rtol=1e-5, atol=1e-9)

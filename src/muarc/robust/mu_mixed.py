@@ -17,8 +17,8 @@ log-sum-exp smoothing of λ_max whose temperature is driven to zero
 certifies μ = 0.  These coordinates need D⁻¹; where the optimal X = DᴴD is
 singular (repeated real scalars) the search slows down before the optimum,
 so the bound is finished in the LMI coordinates (``mu_mixed_polish``).
-``mussv`` calls this on matrices normalised to σ̄(M) = 1 (the temperatures
-and tolerances are relative, the floors are not).
+Each matrix is first normalised to σ̄(M) = 1 (the temperatures and
+tolerances are relative, the floors are not) and the bound scaled back.
 """
 
 from __future__ import annotations
@@ -226,8 +226,8 @@ def mixed_upper_bound(
 
     Parameters
     ----------
-    M : (nw, n, m) complex stack, n = Σ c_i, m = Σ r_i (best with σ̄(M) ≈ 1:
-        ``mussv`` normalises before calling).
+    M : (nw, n, m) complex stack, n = Σ c_i, m = Σ r_i, finite; each matrix is
+        divided by its σ̄ internally (the result is scale invariant).
     bs : block structure with at least one real block (works without, then G = 0).
     tol : relative tolerance target of the bound.
     max_iter : BFGS iterations per smoothing stage.
@@ -244,7 +244,12 @@ def mixed_upper_bound(
         ``upper`` with its certificate ``(D_left, D_right, G)`` in the
         coordinates of M: Mᴴ X_l M + j(G M − Mᴴ Gᴴ) ≼ upper² X_r, X = Dᴴ D.
     """
-    M = np.asarray(M, dtype=complex)
+    from muarc.robust.mussv import _unit_scale  # lazy: mussv imports this module
+
+    # μ(cM) = c μ(M): work on σ̄ = 1 matrices (the floors below are absolute), so the
+    # bound of s·M is s times that of M for any s (issue #11 item 7); D is invariant,
+    # G scales like M (the certificate is 2-homogeneous in (M, G, upper))
+    scale, M = _unit_scale(np.asarray(M, dtype=complex))
     dpar, gpar = _Param(bs), _GParam(bs)
     s0 = osborne_log_scales(M, bs)
     state = _smoothing_chain(M, dpar, gpar, s0, tol, max_iter, stage_ftol)
@@ -271,4 +276,5 @@ def mixed_upper_bound(
         if changed.any():
             d = d.copy()
             d[changed] = _d_scales(bs, Dl[changed])
+    upper, G = upper * scale, G * scale[:, None, None]
     return MixedUpperResult(upper, d, Dl, Dr, G, state.iterations, state.converged)
