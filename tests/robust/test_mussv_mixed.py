@@ -165,3 +165,17 @@ def test_mixed_upper_bound_kernel_is_scale_invariant():
         # normalised M moves them by ~3e-7 relative while the bound agrees to 1e-9
         np.testing.assert_allclose(rs.D_left, r.D_left, rtol=1e-5, atol=1e-9)
         np.testing.assert_allclose(rs.G / s, r.G, rtol=1e-5, atol=1e-9)
+
+
+@pytest.mark.xfail(strict=True, reason="known gap: D,G search ends in a poor point for D M D⁻¹")
+def test_repeated_real_similarity_invariance_known_gap():
+    # found by test_repeated_real_invariance_is_tight (seed 73518850): M gives upper 2.37826
+    # (lower 2.13629), D M D⁻¹ gives upper 3.22788 (lower 2.33951): both valid bounds
+    # (upper ≥ lower), but the bound of D M D⁻¹ is 36 % above one that is certified
+    blk = [[-2, 0], [1, 1]]
+    rng = np.random.default_rng(73518850)
+    M = crandn(rng, 3, 3)
+    D = np.diag(np.repeat(np.exp(rng.uniform(-1.5, 1.5, 2)), [2, 1]))
+    r = mussv(M, blk, lower=False)
+    rd = mussv(D @ M @ np.linalg.inv(D), blk, lower=False)
+    assert rd.upper == pytest.approx(r.upper, rel=1e-5)
