@@ -14,6 +14,7 @@ MODULES = [
     "muarc.uncertain.sampling",
     "muarc.uncertain.robstab",
     "muarc.uncertain.wcgain",
+    "muarc.uncertain.musyn_uncertain",
     "muarc.robust.diskmargin",
 ]
 

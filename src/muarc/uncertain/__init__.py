@@ -7,10 +7,12 @@ umat, uss                  uncertain matrices and state-space systems
 feedback, interconnect     interconnection of uncertain and LTI systems
 usubs, usample, lftdata    substitution, random samples, normalised LFT data
 robstab, wcgain            robust stability margin and worst-case gain (μ based)
+musyn                      μ-synthesis (D-G-K iteration) on an uncertain plant
 """
 
 from muarc.uncertain.atoms import ucomplex, ultidyn, ureal
 from muarc.uncertain.interconnect import interconnect
+from muarc.uncertain.musyn_uncertain import MusynUncertainError, UMusynResult, musyn
 from muarc.uncertain.robstab import RobstabResult, robstab
 from muarc.uncertain.sampling import lftdata, usample, usubs
 from muarc.uncertain.umat import UMat, umat
@@ -18,6 +20,8 @@ from muarc.uncertain.uss import USS, feedback, uss
 from muarc.uncertain.wcgain import WcgainResult, wcgain
 
 __all__ = [
+    "MusynUncertainError",
+    "UMusynResult",
     "USS",
     "RobstabResult",
     "UMat",
@@ -25,6 +29,7 @@ __all__ = [
     "feedback",
     "interconnect",
     "lftdata",
+    "musyn",
     "robstab",
     "ucomplex",
     "ultidyn",
