@@ -61,6 +61,7 @@ def dgk(stage):
     return musyn(stage, 1, 1, omega=OMEGA, max_iter=2, refine=False)
 
 
+@pytest.mark.slow  # ~60 s on 2 shared cores: 2 iterations, 3 K-step candidates analysed
 def test_dgk_clearly_below_complex_dk(dk, dgk):
     # complex D-K on the same grid converges to a flat mu of about 0.645; D-G-K's
     # mixed-mu upper bound of its own closed loop must be clearly (>= 15 %) lower
@@ -70,6 +71,7 @@ def test_dgk_clearly_below_complex_dk(dk, dgk):
     assert 0.0 < dgk.mu_lower <= dgk.mu_peak * (1 + 1e-6)
 
 
+@pytest.mark.slow
 def test_best_iterate_is_kept_and_history(dgk):
     uppers = [h.mu_upper for h in dgk.history]
     assert dgk.best_iteration == int(np.argmin(uppers)) + 1
@@ -81,6 +83,7 @@ def test_best_iterate_is_kept_and_history(dgk):
     assert dataclasses.is_dataclass(dgk) and dgk.__dataclass_params__.frozen
 
 
+@pytest.mark.slow
 def test_certificate_is_analysis_of_actual_closed_loop(stage, dgk):
     # recompute the mixed-mu bound of F_l(M, K) from scratch: equals the report
     M = lftdata(stage)[0]
@@ -130,7 +133,7 @@ BAD = [
     (lambda P: musyn(ct.ss(-1, 1, 1, 0), 1, 1), UncertainTypeError, "P_uncertain must be"),
     (lambda P: musyn(P, 0, 1), MusynUncertainError, "nmeas must be an integer >= 1"),
     (lambda P: musyn(P, 1, True), MusynUncertainError, "ncont must be an integer >= 1"),
-    (lambda P: musyn(P, 2, 2), MusynUncertainError, "leave no performance channels"),
+    (lambda P: musyn(P, 3, 1), MusynUncertainError, "leave no performance channels"),
     (lambda P: musyn(P, 1, 1, max_iter=0), MusynUncertainError, "max_iter must be"),
     (lambda P: musyn(P, 1, 1, tol=-1.0), MusynUncertainError, "tol must be"),
     (lambda P: musyn(P, 1, 1, gamma_tol=2.0), MusynUncertainError, "gamma_tol must be in"),
