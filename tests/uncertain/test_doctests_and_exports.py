@@ -15,6 +15,7 @@ MODULES = [
     "muarc.uncertain.robstab",
     "muarc.uncertain.wcgain",
     "muarc.uncertain.musyn_uncertain",
+    "muarc.robust.dgk_scaling",
     "muarc.robust.diskmargin",
 ]
 

@@ -171,6 +171,15 @@ def fit_odd(
     for given poles; the log-poles (started log-spaced over the band where
     weights·|h| is significant, kept within a decade of the grid) are refined by
     :func:`scipy.optimize.least_squares` (if ``optimise_poles``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> w = np.geomspace(0.1, 100.0, 60)
+    >>> h = -2 * 3.0 * 2.0 * w / (w**2 + 4.0)        # 2 Im of 3·2/(s + 2)
+    >>> f = fit_odd(w, h, np.ones_like(w), 1)
+    >>> round(float(f.poles[0]), 3), round(float(f.coef[0]), 3)
+    (2.0, 3.0)
     """
     from scipy.optimize import least_squares
 
