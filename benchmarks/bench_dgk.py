@@ -19,6 +19,10 @@ Compared, on the same 40-point grid 0.3 … 3000 rad/s:
 
 The mixed μ of the complex-D-K controller is printed too (same controller,
 real analysis) so the gain due to the synthesis, not the analysis, is visible.
+Measured (2 shared cores, other jobs running): complex D-K μ 0.6452
+(uncertain.musyn, 4 iterations, 7 s) and 0.6516 (robust.musyn, 5 iterations,
+5 s); D-G-K mixed μ 0.4094 (best of 5 iterations, iteration 3; certified lower
+bound 0.181), ratio 0.635, 455 s (about 160 s on an idle machine).
 Usage:  python benchmarks/bench_dgk.py
 """
 
