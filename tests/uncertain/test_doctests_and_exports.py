@@ -14,6 +14,8 @@ MODULES = [
     "muarc.uncertain.sampling",
     "muarc.uncertain.robstab",
     "muarc.uncertain.wcgain",
+    "muarc.uncertain.musyn_uncertain",
+    "muarc.robust.dgk_scaling",
     "muarc.robust.diskmargin",
 ]
 
