@@ -10,6 +10,7 @@ controllers  discrete controller runtimes, PID, C1/C2 of the paper
 sim          trajectories and the sampled-data simulator
 experiments  experiment definitions (TOML) and the paper reproduction
 report       plots and HTML/Markdown reports (imported lazily)
+campaign     many runs over grids and random draws, serial or on Dask, Parquet results
 """
 
 from muarc.errors import MuarcError

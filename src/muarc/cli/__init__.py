@@ -20,7 +20,7 @@ from muarc.errors import MuarcError
 __all__ = ["build_parser", "main"]
 
 #: verb modules, in the order ``muarc --help`` lists them
-VERBS = ("info", "reproduce", "montecarlo")
+VERBS = ("info", "reproduce", "montecarlo", "campaign")
 
 
 def build_parser() -> argparse.ArgumentParser:

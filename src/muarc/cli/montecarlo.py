@@ -1,4 +1,10 @@
-"""``muarc montecarlo``: a paper case many times over random twin parameters."""
+"""``muarc montecarlo``: a paper case many times over random twin parameters.
+
+A shortcut for a one-case campaign (``muarc campaign``): the ``paper`` case
+with the options below, the twin's default spread
+(:data:`muarc.studies.chen2013.monte_carlo.DEFAULT_SPREAD`), serial unless
+``--workers``; results in ``--out`` (default: a temporary folder, removed).
+"""
 
 from __future__ import annotations
 
@@ -6,39 +12,76 @@ import argparse
 import sys
 
 
+# --- the one-case campaign (kept apart from the messages and the printed summary below)
+def montecarlo_spec(args: argparse.Namespace):
+    """The campaign spec of ``muarc montecarlo``'s options."""
+    import muarc.studies.chen2013.campaigns  # noqa: F401  (registers the "paper" case)
+    from muarc.campaign.spec import parse_spec
+    from muarc.errors import MuarcInputError
+    from muarc.studies.chen2013.monte_carlo import DEFAULT_SPREAD
+
+    if args.runs < 1:
+        raise MuarcInputError(f"n_runs must be an integer >= 1, got {args.runs}")
+    data = {
+        "name": f"montecarlo-{args.controller}-{args.speed}",
+        "case": "paper",
+        "runs": args.runs,
+        "seed": args.seed,
+        "settings": {
+            "controller": args.controller,
+            "speed": args.speed,
+            "K": "paper",
+            "duration": args.duration,
+            "final_window": min(10.0, args.duration / 2),
+        },
+        "random": {k: {"uniform": [lo, hi]} for k, (lo, hi) in DEFAULT_SPREAD.items()},
+    }
+    return parse_spec(data, source="muarc montecarlo")
+
+
+def _run_campaign(args: argparse.Namespace, spec):
+    import tempfile
+
+    from muarc.campaign.report import columns
+    from muarc.campaign.runner import run_campaign
+
+    def go(out):
+        res = run_campaign(
+            spec, out, workers=args.workers, quiet=args.quiet, report=args.out is not None
+        )
+        return res, columns(res.table())
+
+    if args.out is not None:
+        return go(args.out)
+    with tempfile.TemporaryDirectory(prefix="muarc-montecarlo-") as tmp:
+        return go(tmp)
+
+
+# --- messages and summary
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from muarc.studies.chen2013.monte_carlo import DEFAULT_SPREAD, monte_carlo
+    from muarc.studies.chen2013.monte_carlo import DEFAULT_SPREAD
 
-    def _progress(done: int, n: int) -> None:
-        if not args.quiet and (done == n or done % max(1, n // 20) == 0):
-            print(f"\r  run {done}/{n}", end="\n" if done == n else "", file=sys.stderr,
-                  flush=True)  # fmt: skip
-
+    spec = montecarlo_spec(args)
     if not args.quiet:
         spread = ", ".join(f"{k} in [{lo:g}, {hi:g}]" for k, (lo, hi) in DEFAULT_SPREAD.items())
-        print(f"{args.runs} runs of {args.controller} at {args.speed} speed; {spread}",
-              file=sys.stderr)  # fmt: skip
-    try:
-        res = monte_carlo(
-            args.controller,
-            args.speed,
-            args.runs,
-            rng=np.random.default_rng(args.seed),
-            duration=args.duration,
-            final_window=min(10.0, args.duration / 2),
-            progress=_progress,
+        print(
+            f"{args.runs} runs of {args.controller} at {args.speed} speed; {spread}",
+            file=sys.stderr,
         )
-    except ValueError as exc:
-        print(f"muarc montecarlo: {exc}", file=sys.stderr)
-        return 2
+    res, cols = _run_campaign(args, spec)
     print(f"{'metric':<8}{'mean':>11}{'std':>11}{'max':>11}")
-    for k, v in res.summary().items():
+    for k in ("eM", "eF", "eS", "L2e", "L2u"):
+        v = cols[k][np.isfinite(cols[k])]
         scale, unit = (1.0, "") if k == "L2u" else (1e6, " um")
-        print(f"{k + unit:<8}{scale * v['mean']:>11.3f}{scale * v['std']:>11.3f}"
-              f"{scale * v['max']:>11.3f}")  # fmt: skip
-    print(f"diverged: {int(res.diverged.sum())} of {res.n_runs}; {res.time_s:.1f} s")
+        mean, std, mx = (
+            (scale * v.mean(), scale * v.std(), scale * v.max()) if v.size else (np.nan,) * 3
+        )
+        print(f"{k + unit:<8}{mean:>11.3f}{std:>11.3f}{mx:>11.3f}")
+    print(f"diverged: {res.n_diverged} of {res.n_runs}; {res.wall_s:.1f} s")
+    if args.out is not None:
+        print(f"results: {res.results}")
     return 0
 
 
@@ -46,7 +89,8 @@ def register(sub) -> None:
     p_mc = sub.add_parser(
         "montecarlo",
         help="run a paper case many times over random twin parameters",
-        description="Monte Carlo of C1/C2 over load, disturbance and friction of the twin.",
+        description="Monte Carlo of C1/C2 over load, disturbance and friction of the twin "
+        "(a one-case `muarc campaign`).",
     )
     p_mc.add_argument("--controller", choices=["C1", "C2"], default="C1")
     p_mc.add_argument("--speed", choices=["low", "high"], default="low")
@@ -54,4 +98,13 @@ def register(sub) -> None:
     p_mc.add_argument("--duration", type=float, default=20.0, help="seconds per run")
     p_mc.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     p_mc.add_argument("--quiet", action="store_true", help="no progress output")
+    p_mc.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="worker processes (default 1: serially in this process)",
+    )
+    p_mc.add_argument(
+        "--out", default=None, help="keep results.parquet and report.html in this folder"
+    )
     p_mc.set_defaults(func=run)

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import control as ct
 import numpy as np
@@ -196,7 +196,10 @@ def _check_sections(value) -> tuple[Section, ...]:
     return secs
 
 
+@lru_cache(maxsize=16)
 def _force_path_state_space(sections: tuple[Section, ...]) -> ct.StateSpace:
+    # cached: a campaign builds one twin per run with the same force path (the
+    # python-control series products cost ~0.1 s a twin); callers only read A, B, C, D.
     # cascade of low-order sections: far better conditioned than tf2ss of the
     # product polynomial (coefficients up to 1e26 for an 8th-order G3)
     out = ct.ss(ct.tf(*sections[0]))

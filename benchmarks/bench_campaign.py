@@ -1,0 +1,169 @@
+"""Benchmark: a campaign of 20 s C1 runs, serial against a local Dask cluster of 2 workers.
+
+In one process:
+
+1. *bare loop* against *engine, serial*, interleaved in chunks (so a change of
+   machine load hits both alike): the bare loop draws the same parameters and
+   calls ``run_paper_case`` + ``tracking_metrics`` itself (with the same
+   pre-discretised K, as any loop would); the engine runs the same runs with
+   ``run_campaign(workers=1)`` (seeds, draws, batches, Parquet writes, manifest;
+   each chunk a ``--resume`` of the campaign, so its fixed costs count once per
+   chunk).  Per-run overhead = engine time / bare time - 1 (goal <= 5 %).
+   A second estimate times the case function inside the engine.
+2. the whole campaign again on ``LocalCluster(2)`` (one thread per worker):
+   runs/s, with and without the cluster start-up; speed-up against the serial
+   engine (goal >= 1.7x on 2 cores); its results must equal the serial ones bit
+   for bit.
+
+Run: ``python benchmarks/bench_campaign.py [--runs 2000] [--chunk 100] [--duration 20]``.
+The ratios are what to compare across machines (another helper is making
+``run_paper_case`` faster: the overhead ratio then grows, the speed-up should not move).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import muarc.studies.chen2013.campaigns as camp
+from muarc.campaign import parse_spec, read_results, register_case, run_campaign
+from muarc.campaign.spec import draw_seed
+from muarc.metrics import tracking_metrics
+from muarc.plant.twin import DigitalTwin
+from muarc.studies.chen2013 import run_paper_case
+from muarc.studies.chen2013.monte_carlo import DEFAULT_SPREAD
+from muarc.studies.chen2013.twin import TWIN_PARAMETERS
+
+_CASE_TIME = [0.0]
+
+
+def timed_run(settings, params, seed):
+    t0 = time.perf_counter()
+    out = camp.run_paper(settings, params, seed)
+    _CASE_TIME[0] += time.perf_counter() - t0
+    return out
+
+
+TIMED = register_case(dataclasses.replace(camp.PAPER_CASE, name="bench-paper", run=timed_run))
+
+
+def spec_for(runs: int, duration: float, case: str = "paper"):
+    return parse_spec(
+        {
+            "case": case,
+            "runs": runs,
+            "seed": 2013,
+            "settings": {
+                "controller": "C1",
+                "speed": "low",
+                "K": "paper",
+                "duration": duration,
+                "final_window": min(10.0, duration / 2),
+            },
+            "random": {k: {"uniform": list(v)} for k, v in DEFAULT_SPREAD.items()},
+        },
+        name="bench",
+    )
+
+
+def bare_loop(runs: range, duration: float, K) -> float:
+    """The same runs without the engine: draw, build the twin, run, score."""
+    t0 = time.perf_counter()
+    for r in runs:
+        seed = draw_seed(2013, r)
+        rng = np.random.default_rng(seed)
+        params = {k: rng.uniform(lo, hi) for k, (lo, hi) in DEFAULT_SPREAD.items()}
+        twin = DigitalTwin(dataclasses.replace(TWIN_PARAMETERS, **params))
+        res = run_paper_case(
+            "C1", "low", twin=twin, K=K, rng=np.random.default_rng([seed, 1]), duration=duration
+        )
+        tracking_metrics(res, final_window=min(10.0, duration / 2))
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=2000)
+    ap.add_argument("--chunk", type=int, default=100)
+    ap.add_argument("--duration", type=float, default=20.0)
+    args = ap.parse_args()
+    n, chunk, dur = args.runs, args.chunk, args.duration
+    K = camp._feedback("paper")
+    work = Path(tempfile.mkdtemp(prefix="muarc-bench-campaign-"))
+    try:
+        load0 = os.getloadavg()[0]
+        bare_loop(range(2), dur, K)  # warm: kernel loaded, caches filled
+        t_bare = t_eng = 0.0
+        case_time = 0.0
+        for start in range(0, n, chunk):
+            stop = min(n, start + chunk)
+            t_bare += bare_loop(range(start, stop), dur, K)
+            _CASE_TIME[0] = 0.0
+            t0 = time.perf_counter()
+            run_campaign(
+                spec_for(stop, dur, "bench-paper"),
+                work / "serial",
+                workers=1,
+                resume=True,
+                quiet=True,
+                report=False,
+                batch_size=chunk,
+            )
+            t_eng += time.perf_counter() - t0
+            case_time += _CASE_TIME[0]
+            print(
+                f"  {stop}/{n}: bare {t_bare / stop * 1e3:.1f} ms/run, engine "
+                f"{t_eng / stop * 1e3:.1f} ms/run",
+                flush=True,
+            )
+        load1 = os.getloadavg()[0]
+        t0 = time.perf_counter()
+        res = run_campaign(spec_for(n, dur), work / "dask", workers=2, quiet=True, report=False)
+        t_dask = time.perf_counter() - t0
+        load2 = os.getloadavg()[0]
+        a = read_results(work / "serial").drop(["message"])
+        b = read_results(work / "dask").drop(["message"])
+        same = all(
+            np.array_equal(
+                a.column(c).to_numpy(zero_copy_only=False),
+                b.column(c).to_numpy(zero_copy_only=False),
+                equal_nan=True,
+            )
+            for c in a.column_names
+            if c not in ("run", "point", "draw", "seed", "status")
+        ) and a.column("seed").equals(b.column("seed"))
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+    print(
+        f"\n{n} runs of a {dur:g} s C1 case (low speed, K of eq. 20, twin spread); "
+        f"{os.cpu_count()} cores, load average {load0:.1f} / {load1:.1f} / {load2:.1f}"
+    )
+    rows = [
+        ("bare loop of run_paper_case", n / t_bare, t_bare),
+        ("engine, serial (workers=1)", n / t_eng, t_eng),
+        ("engine, LocalCluster(2), with start-up", n / t_dask, t_dask),
+        ("engine, LocalCluster(2), batches only", n / res.run_s, res.run_s),
+    ]
+    for name, rate, t in rows:
+        print(f"  {name:<42}{rate:>8.2f} runs/s {t:>9.1f} s")
+    print(
+        f"  engine overhead per run vs bare loop: {100 * (t_eng / t_bare - 1):+.1f} % "
+        f"(goal <= 5 %); outside the case function: {100 * (t_eng / case_time - 1):.1f} %"
+    )
+    print(
+        f"  speed-up LocalCluster(2) vs serial engine: {t_eng / t_dask:.2f}x with start-up, "
+        f"{t_eng / res.run_s:.2f}x batches only (goal >= 1.7x); batches of {res.batch_size}"
+    )
+    print(f"  results of the 2 workers equal the serial ones bit for bit: {same}")
+
+
+if __name__ == "__main__":
+    main()

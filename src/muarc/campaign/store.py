@@ -1,0 +1,276 @@
+"""The campaign folder: its safety check, manifest and the Parquet dataset of results.
+
+Layout of ``DIR``::
+
+    campaign.json          manifest: the spec, its fingerprint, status, sessions
+    results.parquet/       Parquet dataset, one file per completed batch
+        part-000000.parquet
+    cache/                 expensive prepared objects (e.g. a synthesised controller)
+    report.html, report.md, figures/*.png
+
+``pyarrow.parquet.read_table("DIR/results.parquet")`` and
+``pandas.read_parquet("DIR/results.parquet")`` read the whole dataset, one
+row per run.  A batch file is written under a hidden temporary name and
+renamed when complete (readers skip names starting with ``.``), so a killed
+client never leaves a half-written file in the dataset.
+
+Folder rule (kept small on purpose, see :func:`inspect_folder`): muarc
+writes into a missing or empty folder, or into a folder holding a previous
+campaign of the same spec when resuming; it refuses anything else and never
+deletes a file it did not write.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from muarc.campaign.errors import CampaignFolderError
+from muarc.campaign.registry import Case
+from muarc.campaign.spec import CampaignSpec
+from muarc.errors import MuarcError
+
+__all__ = [
+    "MANIFEST",
+    "RESULTS",
+    "FolderState",
+    "ResultWriter",
+    "inspect_folder",
+    "read_manifest",
+    "read_results",
+    "require_pyarrow",
+    "result_schema",
+    "write_manifest",
+]
+
+MANIFEST = "campaign.json"
+RESULTS = "results.parquet"
+CACHE = "cache"
+_FORMAT = 1
+_PART = re.compile(r"^part-(\d{6,})\.parquet$")
+_TMP = re.compile(r"^\.part-\d{6,}\.parquet\.tmp$")
+
+
+class PyarrowMissingError(MuarcError, ImportError):
+    """pyarrow is needed to write or read campaign results."""
+
+
+def require_pyarrow():
+    """Import pyarrow (and pyarrow.parquet) or raise a clear error."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet
+    except ImportError:
+        raise PyarrowMissingError(
+            "campaign results are written with pyarrow, which is not installed: "
+            "pip install 'muarc[dask]' (or pip install pyarrow)"
+        ) from None
+    return pa
+
+
+@dataclass(frozen=True)
+class FolderState:
+    """What :func:`inspect_folder` found.
+
+    Attributes
+    ----------
+    path : Path
+    previous : bool
+        The folder holds a previous campaign of the same spec.
+    done : numpy.ndarray
+        Sorted run indices already in the results (empty if none).
+    manifest : dict
+        The previous manifest (empty if none).
+    """
+
+    path: Path
+    previous: bool
+    done: np.ndarray
+    manifest: dict
+
+
+def read_manifest(folder: str | Path) -> dict:
+    """The manifest of a campaign folder (``{}`` if there is none)."""
+    p = Path(folder) / MANIFEST
+    if not p.is_file():
+        return {}
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise CampaignFolderError(f"{p}: unreadable campaign manifest ({exc})") from None
+    if not isinstance(data, dict) or data.get("format") != _FORMAT:
+        raise CampaignFolderError(f"{p} is not a muarc campaign manifest (format {_FORMAT})")
+    return data
+
+
+def write_manifest(folder: str | Path, data: dict) -> None:
+    """Write the manifest atomically."""
+    p = Path(folder) / MANIFEST
+    tmp = p.with_name("." + MANIFEST + ".tmp")
+    tmp.write_text(json.dumps({"format": _FORMAT, **data}, indent=2), encoding="utf-8")
+    os.replace(tmp, p)
+
+
+def _done_runs(folder: Path) -> np.ndarray:
+    ds = folder / RESULTS
+    if not ds.is_dir() or not any(_PART.match(f.name) for f in ds.iterdir()):
+        return np.zeros(0, dtype=np.int64)
+    import pyarrow.parquet as pq
+
+    return np.unique(pq.read_table(ds, columns=["run"]).column("run").to_numpy())
+
+
+def inspect_folder(out: str | Path, spec: CampaignSpec, resume: bool) -> FolderState:
+    """Check that ``out`` may receive ``spec``'s results; nothing is written.
+
+    Raises
+    ------
+    CampaignFolderError
+        ``out`` is a file; not empty and not a muarc campaign; a campaign of
+        another spec; this campaign without ``resume``; or it holds more
+        runs than ``spec`` asks for.
+    """
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise CampaignFolderError(f"--out {path} is a file, expected a folder")
+    if not path.exists() or not any(path.iterdir()):
+        return FolderState(path, False, np.zeros(0, dtype=np.int64), {})
+    man = read_manifest(path)
+    if not man:
+        raise CampaignFolderError(
+            f"--out {path} is not empty and holds no muarc campaign ({MANIFEST}); choose an "
+            "empty or new folder (muarc never deletes files it did not write)"
+        )
+    if man.get("fingerprint") != spec.fingerprint():
+        raise CampaignFolderError(
+            f"--out {path} holds another campaign ({man.get('name')!r}, fingerprint "
+            f"{man.get('fingerprint')}; this one is {spec.fingerprint()}): choose another folder"
+        )
+    done = _done_runs(path)
+    if not resume:
+        raise CampaignFolderError(
+            f"--out {path} already holds this campaign ({done.size} of {spec.n_runs} runs "
+            "done): pass --resume to compute only the missing runs, or choose another folder"
+        )
+    if done.size and done[-1] >= spec.n_runs:
+        have = int(done[-1]) // spec.n_points + 1
+        raise CampaignFolderError(
+            f"--out {path} holds runs up to draw {have} but the campaign asks for "
+            f"{spec.runs} draws per grid point: resume with --runs {have} or more"
+        )
+    return FolderState(path, True, done, man)
+
+
+def _column_type(pa, values: tuple[Any, ...]):
+    if all(isinstance(v, bool) for v in values):
+        return pa.bool_()
+    if all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+        return pa.int64()
+    if all(isinstance(v, int | float) and not isinstance(v, bool) for v in values):
+        return pa.float64()
+    return pa.string()
+
+
+def result_schema(spec: CampaignSpec, case: Case):
+    """Arrow schema of the results: run, point, draw, seed, parameters, metrics, status.
+
+    Units of parameters and metrics are in each field's metadata (``unit``);
+    the schema's metadata ``muarc.campaign`` holds the name and fingerprint.
+    """
+    pa = require_pyarrow()
+
+    def fld(name, typ, unit=""):
+        return pa.field(name, typ, metadata={"unit": unit} if unit else None)
+
+    fields = [
+        fld("run", pa.int64()),
+        fld("point", pa.int64()),
+        fld("draw", pa.int64()),
+        fld("seed", pa.int64()),
+    ]
+    fields += [fld(n, _column_type(pa, v), case.unit(n)) for n, v in spec.grid]
+    fields += [fld(n, pa.float64(), case.unit(n)) for n, _ in spec.random]
+    fields += [fld(m, pa.float64(), case.unit(m)) for m in case.metrics]
+    fields += [
+        fld("diverged", pa.bool_()),
+        fld("status", pa.string()),
+        fld("message", pa.string()),
+    ]
+    meta = {"name": spec.name, "fingerprint": spec.fingerprint(), "case": spec.case}
+    return pa.schema(fields, metadata={"muarc.campaign": json.dumps(meta)})
+
+
+class ResultWriter:
+    """Writes one Parquet file per completed batch into ``DIR/results.parquet/``."""
+
+    def __init__(self, folder: str | Path, schema, metrics: tuple[str, ...]) -> None:
+        self.dir = Path(folder) / RESULTS
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.schema = schema
+        self.metrics = frozenset(metrics)
+        for f in self.dir.iterdir():  # our own leftovers of a killed client
+            if _TMP.match(f.name):
+                f.unlink()
+        taken = [int(m.group(1)) for f in self.dir.iterdir() if (m := _PART.match(f.name))]
+        self._next = max(taken, default=-1) + 1
+
+    def table(self, columns: dict[str, Any]):
+        """The batch as an Arrow table (metrics of diverged/failed runs as nulls)."""
+        pa = require_pyarrow()
+        null = np.asarray(columns["status"]) != "ok"
+        arrays = []
+        for f in self.schema:
+            v = columns[f.name]
+            if f.name in self.metrics:
+                arrays.append(pa.array(np.asarray(v, float), type=f.type, mask=null))
+            else:
+                arrays.append(pa.array(list(v) if isinstance(v, tuple) else v, type=f.type))
+        return pa.Table.from_arrays(arrays, schema=self.schema)
+
+    def write(self, columns: dict[str, Any]) -> Path:
+        """Write a batch (its columns as from :func:`muarc.campaign.runner.run_batch`)."""
+        import pyarrow.parquet as pq
+
+        name = f"part-{self._next:06d}.parquet"
+        self._next += 1
+        tmp = self.dir / f".{name}.tmp"
+        final = self.dir / name
+        pq.write_table(self.table(columns), tmp)
+        with open(tmp, "rb+") as fh:  # on disk before it is visible
+            os.fsync(fh.fileno())
+        os.replace(tmp, final)
+        return final
+
+
+def read_results(folder: str | Path):
+    """All results of a campaign folder as one Arrow table sorted by run (duplicates dropped).
+
+    Raises
+    ------
+    CampaignFolderError
+        No results dataset in ``folder``.
+    """
+    pa = require_pyarrow()
+    import pyarrow.parquet as pq
+
+    ds = Path(folder) / RESULTS
+    if not ds.is_dir():
+        raise CampaignFolderError(f"{folder} holds no campaign results ({RESULTS})")
+    t = pq.read_table(ds).sort_by("run")
+    runs = t.column("run").to_numpy()
+    if runs.size > 1 and np.any(runs[1:] == runs[:-1]):
+        keep = np.concatenate([[True], runs[1:] != runs[:-1]])
+        t = t.filter(pa.array(keep))
+    return t
+
+
+def now() -> str:
+    """Local time stamp for the manifest."""
+    return time.strftime("%Y-%m-%dT%H:%M:%S%z")

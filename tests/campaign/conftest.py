@@ -1,0 +1,35 @@
+"""Shared fixtures of the campaign tests: a serial reference, one 2-worker local cluster."""
+
+from __future__ import annotations
+
+import logging
+
+import pytest
+
+from tests.campaign.toy import toy_spec
+
+
+@pytest.fixture(scope="session")
+def cluster():
+    """A LocalCluster of 2 worker processes (1 thread each), shared by the Dask tests."""
+    distributed = pytest.importorskip("distributed")
+    c = distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        silence_logs=logging.ERROR,
+    )
+    yield c
+    c.close()
+
+
+@pytest.fixture(scope="session")
+def serial_2000(tmp_path_factory):
+    """The 2,000-run toy campaign, serially, and its results sorted by run."""
+    from muarc.campaign import read_results, run_campaign
+
+    spec = toy_spec(runs=500)
+    out = tmp_path_factory.mktemp("serial") / "c"
+    run_campaign(spec, out, workers=1, quiet=True, report=False)
+    return spec, read_results(out)

@@ -1,0 +1,85 @@
+"""On a local Dask cluster of 2 worker processes: a killed worker loses nothing."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import numpy as np
+import pytest
+
+from muarc.campaign import read_results, run_campaign
+from tests.campaign.helpers import assert_every_run_once, assert_same_results
+
+pytest.importorskip("distributed")
+
+
+def test_killed_worker_loses_nothing_and_results_match_serial(cluster, serial_2000, tmp_path):
+    from distributed import Client
+
+    spec, serial = serial_2000
+    assert spec.n_runs == 2000
+    client = Client(cluster, set_as_default=False)
+    killed = []
+
+    def kill_a_busy_worker(done, total):
+        if killed:
+            return
+        busy = [w for w, tasks in client.processing().items() if tasks]
+        pids = client.run(os.getpid, workers=busy[:1])
+        ((addr, pid),) = pids.items()
+        os.kill(pid, signal.SIGKILL)
+        killed.append((addr, pid, done))
+
+    try:
+        res = run_campaign(
+            spec,
+            tmp_path / "c",
+            scheduler=cluster.scheduler_address,
+            quiet=True,
+            report=False,
+            on_batch=kill_a_busy_worker,
+        )
+        assert killed and killed[0][2] < 2000  # killed mid-campaign
+        assert res.n_computed == 2000 and res.n_batches == 16
+        table = read_results(tmp_path / "c")
+        assert_every_run_once(table, 2000)
+        assert_same_results(table, serial)
+        assert killed[0][1] not in client.run(os.getpid).values()  # it is gone
+    finally:
+        client.close()
+
+
+@pytest.mark.slow  # the workers import python-control and scipy (~4 s of CPU each)
+def test_paper_case_on_two_workers_equals_serial(cluster, tmp_path):
+    import muarc.studies.chen2013.campaigns  # noqa: F401
+    from muarc.campaign import parse_spec
+
+    spec = parse_spec(
+        {
+            "case": "paper",
+            "runs": 3,
+            "seed": 5,
+            "settings": {
+                "speed": "high",
+                "duration": 0.8,
+                "final_window": 0.4,
+                "start_dwell": 0.1,
+            },
+            "grid": {"controller": ["C1", "C2"]},
+            "random": {"load_mass": {"uniform": [0.0, 0.2]}, "Fdis": {"uniform": [-0.2, 0.2]}},
+        }
+    )
+    a = run_campaign(spec, tmp_path / "a", workers=1, quiet=True, report=False)
+    b = run_campaign(
+        spec,
+        tmp_path / "b",
+        scheduler=cluster.scheduler_address,
+        quiet=True,
+        report=False,
+        batch_size=1,
+    )
+    assert (a.n_done, b.n_done, b.n_batches) == (6, 6, 6)
+    ta, tb = read_results(tmp_path / "a"), read_results(tmp_path / "b")
+    assert_same_results(ta, tb)
+    assert np.all(np.isfinite(ta.column("eM").to_numpy()))
