@@ -67,6 +67,13 @@ def test_bad_campaign_file_one_line_nothing_started(tmp_path, capsys, extra, msg
     assert not out.exists()
 
 
+def test_negative_runs_option_is_refused(tmp_path, capsys):
+    f = _toy_toml(tmp_path / "c.toml", 2)
+    assert main(["campaign", str(f), "--out", str(tmp_path / "o"), "--runs", "-3"]) == 2
+    assert "runs: expected an integer >= 1, got -3" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
 @pytest.mark.parametrize(
     ("addr", "msg"),
     [

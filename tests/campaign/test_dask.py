@@ -83,3 +83,18 @@ def test_paper_case_on_two_workers_equals_serial(cluster, tmp_path):
     ta, tb = read_results(tmp_path / "a"), read_results(tmp_path / "b")
     assert_same_results(ta, tb)
     assert np.all(np.isfinite(ta.column("eM").to_numpy()))
+
+
+def test_scheduler_file_connects_to_the_cluster(cluster, tmp_path, capsys):
+    import json
+
+    from muarc.cli import main
+
+    sched = tmp_path / "scheduler.json"
+    sched.write_text(json.dumps({"type": "Scheduler", "address": cluster.scheduler_address}))
+    toml = tmp_path / "c.toml"
+    toml.write_text('case = "tests.campaign.toy:TOY"\nruns = 5\n[grid]\nomega = [1.0, 2.0]\n')
+    assert main(["campaign", str(toml), "--out", str(tmp_path / "o"), "--scheduler", str(sched),
+                 "--quiet"]) == 0  # fmt: skip
+    assert "(10 of 10 runs; 0 diverged, 0 failed; 10 computed now)" in capsys.readouterr().out
+    assert_every_run_once(read_results(tmp_path / "o"), 10)

@@ -11,6 +11,7 @@ Modules
 -------
 registry   Case, register_case, shipped campaigns, entry points
 spec       TOML -> CampaignSpec (validated once, every problem listed)
+distributions  random laws, seeds of draws, the usample hook
 runner     run plan, batches, run_campaign
 executors  serial, local Dask cluster, existing Dask scheduler
 store      output folder check, manifest, Parquet dataset

@@ -207,12 +207,15 @@ def open_executor(
             n_workers=n,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            dashboard_address=":0",  # a free port: no clash with another cluster
             silence_logs=logging.ERROR if quiet else logging.WARNING,
         )
     except Exception as exc:  # any start-up failure becomes one clear error
         raise SchedulerError(f"could not start a local Dask cluster: {exc}") from exc
     client = distributed.Client(cluster, set_as_default=False)
+    from muarc.campaign.dask_worker import IgnoreSigint
+
+    client.register_plugin(IgnoreSigint(), name="muarc-ignore-sigint")
     return DaskExecutor(
         client, cluster, retries, f"on a local Dask cluster of {n} worker processes"
     )

@@ -38,12 +38,7 @@ Every problem of a file (unknown names, wrong types, empty ranges, a
 negative run count, a grid point the case rejects) is reported in one
 :class:`~muarc.campaign.errors.CampaignSpecError`, before anything runs.
 
-Extension hook (uncertain models).  A distribution is a kind name with a
-``check(args) -> problem | None`` and a ``draw(rng, args) -> float``
-registered in :data:`DISTRIBUTIONS`.  ``usample`` (one sample of an
-uncertain model per draw, in the spirit of MATLAB's ``usample``) is reserved
-for the uncertain-model type of the toolbox: once it exists, its draw returns
-the sampled model and the case receives it under the parameter's name.
+Random laws and the ``usample`` hook for uncertain models: :mod:`muarc.campaign.distributions`.
 """
 
 from __future__ import annotations
@@ -53,13 +48,14 @@ import itertools
 import json
 import math
 import tomllib
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from muarc.campaign.distributions import DISTRIBUTIONS, Distribution, draw_seed
 from muarc.campaign.errors import CampaignSpecError
 from muarc.campaign.registry import Case, get_case, known_cases
 
@@ -87,63 +83,6 @@ _TOP_KEYS = {
 }
 _REPORT_KEYS = {"compare", "values", "heatmap", "facet", "metrics"}
 _MAX_LISTED = 12  # grid-point problems listed before "... and N more"
-
-
-def _check_interval(args: tuple[float, ...]) -> str | None:
-    lo, hi = args
-    return None if lo <= hi else f"empty range [{lo:g}, {hi:g}] (need low <= high)"
-
-
-def _check_normal(args: tuple[float, ...]) -> str | None:
-    return None if args[1] >= 0 else f"normal standard deviation must be >= 0, got {args[1]:g}"
-
-
-def _check_log(args: tuple[float, ...]) -> str | None:
-    lo = args[0]
-    if not lo > 0:
-        return f"loguniform needs low > 0, got {lo:g}"
-    return _check_interval(args)
-
-
-def _usample(args: tuple[float, ...]) -> str | None:
-    return "usample of an uncertain model is not available yet (see muarc.campaign.spec)"
-
-
-#: kind -> (number of arguments, check(args) -> problem or None, draw(rng, args) -> float)
-DISTRIBUTIONS: dict[str, tuple[int, Callable, Callable]] = {
-    "uniform": (2, _check_interval, lambda rng, a: float(rng.uniform(a[0], a[1]))),
-    "normal": (2, _check_normal, lambda rng, a: float(rng.normal(a[0], a[1]))),
-    "loguniform": (
-        2,
-        _check_log,
-        lambda rng, a: float(math.exp(rng.uniform(math.log(a[0]), math.log(a[1])))),
-    ),
-    "usample": (1, _usample, lambda rng, a: float("nan")),
-}
-
-
-@dataclass(frozen=True)
-class Distribution:
-    """A random parameter's law: ``kind`` in :data:`DISTRIBUTIONS` and its arguments.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> d = Distribution("uniform", (0.0, 0.2))
-    >>> 0.0 <= d.draw(np.random.default_rng(1)) <= 0.2
-    True
-    """
-
-    kind: str
-    args: tuple[float, ...]
-
-    def draw(self, rng: np.random.Generator) -> float:
-        """One value from ``rng``."""
-        return DISTRIBUTIONS[self.kind][2](rng, self.args)
-
-    def describe(self) -> str:
-        """E.g. ``uniform [0, 0.2]``."""
-        return f"{self.kind} [{', '.join(f'{a:g}' for a in self.args)}]"
 
 
 @dataclass(frozen=True)
@@ -271,20 +210,6 @@ class CampaignSpec:
 
 def _jsonable(v: Any) -> Any:
     return v if isinstance(v, str | bool | int | float) or v is None else repr(v)
-
-
-def draw_seed(root: int, draw: int) -> int:
-    """The integer seed of draw ``draw``: ``SeedSequence(root).spawn(n)[draw]`` as 63 bits.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> child = np.random.SeedSequence(7).spawn(3)[2]
-    >>> draw_seed(7, 2) == int(child.generate_state(1, np.uint64)[0] >> np.uint64(1))
-    True
-    """
-    child = np.random.SeedSequence(int(root), spawn_key=(int(draw),))
-    return int(child.generate_state(1, np.uint64)[0] >> np.uint64(1))
 
 
 # --------------------------------------------------------------------------- parsing
