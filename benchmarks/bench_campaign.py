@@ -15,7 +15,7 @@ In one process:
    engine (goal >= 1.7x on 2 cores); its results must equal the serial ones bit
    for bit.
 
-Run: ``python benchmarks/bench_campaign.py [--runs 2000] [--chunk 100] [--duration 20]``.
+Run: ``python benchmarks/bench_campaign.py [--runs 2000] [--chunk 250] [--duration 20]``.
 The ratios are what to compare across machines (another helper is making
 ``run_paper_case`` faster: the overhead ratio then grows, the speed-up should not move).
 """
@@ -91,7 +91,7 @@ def bare_loop(runs: range, duration: float, K) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=2000)
-    ap.add_argument("--chunk", type=int, default=100)
+    ap.add_argument("--chunk", type=int, default=250)
     ap.add_argument("--duration", type=float, default=20.0)
     args = ap.parse_args()
     n, chunk, dur = args.runs, args.chunk, args.duration
@@ -100,6 +100,8 @@ def main() -> None:
     try:
         load0 = os.getloadavg()[0]
         bare_loop(range(2), dur, K)  # warm: kernel loaded, caches filled
+        # warm the engine too (pyarrow and the report-free path imported once)
+        run_campaign(spec_for(1, dur), work / "warm", workers=1, quiet=True, report=False)
         t_bare = t_eng = 0.0
         case_time = 0.0
         for start in range(0, n, chunk):

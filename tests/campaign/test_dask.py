@@ -26,6 +26,8 @@ def test_killed_worker_loses_nothing_and_results_match_serial(cluster, serial_20
         if killed:
             return
         busy = [w for w, tasks in client.processing().items() if tasks]
+        if not busy:  # try again after the next batch
+            return
         pids = client.run(os.getpid, workers=busy[:1])
         ((addr, pid),) = pids.items()
         os.kill(pid, signal.SIGKILL)

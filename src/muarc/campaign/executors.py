@@ -152,7 +152,6 @@ def open_executor(
     *,
     connect_timeout: float = 10.0,
     retries: int = 2,
-    quiet: bool = False,
     stream: TextIO | None = None,
 ) -> SerialExecutor | DaskExecutor:
     """The executor for ``workers`` / ``scheduler`` (see the module docstring).
@@ -208,7 +207,8 @@ def open_executor(
             threads_per_worker=1,
             processes=True,
             dashboard_address=":0",  # a free port: no clash with another cluster
-            silence_logs=logging.ERROR if quiet else logging.WARNING,
+            # warnings of the workers' shutdown ("still alive after 4 s, killing") are noise
+            silence_logs=logging.ERROR,
         )
     except Exception as exc:  # any start-up failure becomes one clear error
         raise SchedulerError(f"could not start a local Dask cluster: {exc}") from exc

@@ -110,6 +110,9 @@ def plot_scatter(
             if idx.size > _MAX_POINTS:
                 idx = np.sort(rng.choice(idx, _MAX_POINTS, replace=False))
             ax.plot(x[idx], y[idx], ".", ms=2.5, alpha=0.5, label=label or None)
+        xf = x[np.isfinite(x)]
+        if xf.size and xf.min() > 0 and xf.max() >= 20 * xf.min():
+            ax.set_xscale("log")  # e.g. a geometric grid of jerk limits
         ax.set_xlabel(_label(pname, punit))
         ax.set_ylabel(_label(metric, unit))
         ax.grid(True, alpha=0.3)

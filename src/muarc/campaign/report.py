@@ -171,7 +171,9 @@ def paired_comparison(spec: CampaignSpec, cols: Mapping[str, np.ndarray], metric
 
 
 def _num(x: float | None, digits: int = 3) -> str:
-    return "–" if x is None or not np.isfinite(x) else f"{x:.{digits}g}"
+    if x is None or not np.isfinite(x):
+        return "–"
+    return f"{x:.0f}" if abs(x) >= 10**digits else f"{x:.{digits}g}"
 
 
 def _setting_text(spec: CampaignSpec, case: Case) -> list[str]:

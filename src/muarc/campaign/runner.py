@@ -291,7 +291,6 @@ def run_campaign(
             scheduler,
             connect_timeout=connect_timeout,
             retries=retries,
-            quiet=quiet,
             stream=stream,
         )
     size = batch_size or spec.batch_size
