@@ -2,8 +2,8 @@
 
 In one process:
 
-1. *bare loop* against *engine, serial*, interleaved in chunks (so a change of
-   machine load hits both alike): the bare loop draws the same parameters and
+1. *bare loop* against *engine, serial*, interleaved in chunks in A B B A order
+   (so a drift of the machine's load hits both alike): the bare loop draws the same parameters and
    calls ``run_paper_case`` + ``tracking_metrics`` itself (with the same
    pre-discretised K, as any loop would); the engine runs the same runs with
    ``run_campaign(workers=1)`` (seeds, draws, batches, Parquet writes, manifest;
@@ -37,6 +37,7 @@ from muarc.campaign import parse_spec, read_results, register_case, run_campaign
 from muarc.campaign.spec import draw_seed
 from muarc.metrics import tracking_metrics
 from muarc.plant.twin import DigitalTwin
+from muarc.sim import loop as _loop
 from muarc.studies.chen2013 import run_paper_case
 from muarc.studies.chen2013.monte_carlo import DEFAULT_SPREAD
 from muarc.studies.chen2013.twin import TWIN_PARAMETERS
@@ -73,8 +74,16 @@ def spec_for(runs: int, duration: float, case: str = "paper"):
     )
 
 
+def _cold_plants() -> None:
+    # simulate() caches the plant discretisation per twin (32 twins): clear it so
+    # neither side reuses the other's (a run on a cached twin is faster)
+    _loop._plant_schur.cache_clear()
+    _loop._plant_disc_cached.cache_clear()
+
+
 def bare_loop(runs: range, duration: float, K) -> float:
     """The same runs without the engine: draw, build the twin, run, score."""
+    _cold_plants()
     t0 = time.perf_counter()
     for r in runs:
         seed = draw_seed(2013, r)
@@ -104,10 +113,14 @@ def main() -> None:
         run_campaign(spec_for(1, dur), work / "warm", workers=1, quiet=True, report=False)
         t_bare = t_eng = 0.0
         case_time = 0.0
-        for start in range(0, n, chunk):
+        for i, start in enumerate(range(0, n, chunk)):
             stop = min(n, start + chunk)
-            t_bare += bare_loop(range(start, stop), dur, K)
+            # A B B A ...: a drift of the machine's load does not favour either
+            first_bare = i % 2 == 0
+            if first_bare:
+                t_bare += bare_loop(range(start, stop), dur, K)
             _CASE_TIME[0] = 0.0
+            _cold_plants()
             t0 = time.perf_counter()
             run_campaign(
                 spec_for(stop, dur, "bench-paper"),
@@ -120,6 +133,8 @@ def main() -> None:
             )
             t_eng += time.perf_counter() - t0
             case_time += _CASE_TIME[0]
+            if not first_bare:
+                t_bare += bare_loop(range(start, stop), dur, K)
             print(
                 f"  {stop}/{n}: bare {t_bare / stop * 1e3:.1f} ms/run, engine "
                 f"{t_eng / stop * 1e3:.1f} ms/run",

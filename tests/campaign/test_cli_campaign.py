@@ -180,8 +180,20 @@ def test_montecarlo_is_a_one_case_campaign(tmp_path, capsys):
     assert (out / "report.html").is_file()
 
 
+def test_workers_1_and_2_identical_run_by_run(tmp_path):
+    pytest.importorskip("distributed")
+    f = _toy_toml(tmp_path / "c.toml", 50)
+    for w in ("1", "2"):
+        assert main(["campaign", str(f), "--out", str(tmp_path / w), "--workers", w,
+                     "--quiet"]) == 0  # fmt: skip
+    a, b = read_results(tmp_path / "1"), read_results(tmp_path / "2")
+    assert_every_run_once(a, 200)
+    assert_same_results(a, b)
+    assert (tmp_path / "2" / "report.html").is_file()
+
+
 @pytest.mark.slow  # a local cluster whose workers import python-control (~4 s CPU each)
-def test_workers_1_and_2_give_identical_results(tmp_path):
+def test_workers_1_and_2_give_identical_results_on_the_paper_case(tmp_path):
     f = tmp_path / "p.toml"
     f.write_text(
         'case = "paper"\nruns = 4\nseed = 11\n[settings]\nspeed = "high"\nduration = 0.8\n'

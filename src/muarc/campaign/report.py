@@ -176,6 +176,15 @@ def _num(x: float | None, digits: int = 3) -> str:
     return f"{x:.0f}" if abs(x) >= 10**digits else f"{x:.{digits}g}"
 
 
+def _cell(r: dict, iy: int, ix: int) -> str:
+    """``0.73 (100 %)``: median ratio and share of wins of one heat-map cell."""
+    if not r["pairs"][iy, ix]:
+        return "–"
+    ratio = r["ratio"][iy, ix]
+    text = f"{ratio:.2f}" if np.isfinite(ratio) else "–"
+    return f"{text} ({100 * r['win'][iy, ix]:.0f} %)"
+
+
 def _setting_text(spec: CampaignSpec, case: Case) -> list[str]:
     changed = [
         f"{k} = {_fmt_value(v)}"
@@ -324,12 +333,7 @@ def write_report(out: Path, spec: CampaignSpec, case: Case, table) -> Path:
                         [
                             [
                                 _fmt_value(yv),
-                                *[
-                                    f"{_num(r['ratio'][iy, ix])} ({100 * r['win'][iy, ix]:.0f} %)"
-                                    if r["pairs"][iy, ix]
-                                    else "–"
-                                    for ix in range(len(pc["x"]))
-                                ],
+                                *[_cell(r, iy, ix) for ix in range(len(pc["x"]))],
                             ]
                             for iy, yv in enumerate(pc["y"])
                         ],

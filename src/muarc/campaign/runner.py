@@ -284,6 +284,12 @@ def run_campaign(
     missing = np.setdiff1d(np.arange(spec.n_runs, dtype=np.int64), state.done)
     if resume and not state.previous:
         say(f"muarc campaign: nothing to resume in {out}: starting")
+    schema = store.result_schema(spec, case)
+    if state.previous and state.manifest.get("columns", schema.names) != schema.names:
+        raise CampaignError(
+            f"{out}: the results were written with other columns "
+            f"({state.manifest.get('columns')}); resume with the same muarc version"
+        )
     executor = None
     if missing.size:
         executor = open_executor(
@@ -296,7 +302,6 @@ def run_campaign(
     size = batch_size or spec.batch_size
     size = size or auto_batch_size(missing.size, executor.n_workers if executor else 1)
     batches = _batches(missing, size)
-    schema = store.result_schema(spec, case)
     man = dict(state.manifest)
     man.update(
         name=spec.name,
@@ -308,11 +313,6 @@ def run_campaign(
         status="running",
     )
     man.setdefault("created", store.now())
-    if state.previous and state.manifest.get("columns", schema.names) != schema.names:
-        raise CampaignError(
-            f"{out}: the results were written with other columns "
-            f"({state.manifest.get('columns')}); resume with the same muarc version"
-        )
     sessions = list(man.get("sessions", []))
     session = {
         "started": store.now(),
@@ -390,7 +390,8 @@ def run_campaign(
     if computed:
         say(
             f"muarc campaign: {computed} runs in {run_s:.1f} s ({computed / max(run_s, 1e-9):.1f}"
-            f" runs/s); {n_div} diverged, {n_fail} failed; report: {report_html}"
+            f" runs/s); {n_div} diverged, {n_fail} failed"
+            + (f"; report: {report_html}" if report_html else "")
         )
     return CampaignResult(
         out_dir=out,
