@@ -42,10 +42,9 @@ def plot_distributions(
 
     Examples
     --------
-    >>> import numpy as np, tempfile, pathlib
-    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> import numpy as np
     >>> rng = np.random.default_rng(0)
-    >>> plot_distributions(d / "e.png", {"A": rng.normal(5, 1, 50)}, "eM", "µm").name
+    >>> plot_distributions("e.png", {"A": rng.normal(5, 1, 50)}, "eM", "µm").name
     'e.png'
     """
     plt = _plt()
@@ -184,11 +183,12 @@ def plot_heatmaps(
     if im is not None:
         cb = fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.8, label=ratio_label)
         lo, hi = norm.vmin, norm.vmax
-        ticks = [
-            t
-            for t in (0.25, 0.33, 0.5, 0.67, 0.8, 0.9, 1.0, 1.11, 1.25, 1.5, 2.0, 3.0, 4.0)
-            if lo <= t <= hi
-        ]
+        steps = (
+            (0.25, 0.5, 1.0, 2.0, 4.0)
+            if hi / lo > 4
+            else (0.5, 0.67, 0.8, 0.9, 1.0, 1.11, 1.25, 1.5, 2.0)
+        )
+        ticks = [t for t in steps if lo <= t <= hi]
         cb.ax.minorticks_off()
         cb.set_ticks(ticks, labels=[f"{t:g}" for t in ticks])
     fig.suptitle(title)
