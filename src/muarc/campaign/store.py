@@ -14,10 +14,13 @@ row per run.  A batch file is written under a hidden temporary name and
 renamed when complete (readers skip names starting with ``.``), so a killed
 client never leaves a half-written file in the dataset.
 
-Folder rule (kept small on purpose, see :func:`inspect_folder`): muarc
-writes into a missing or empty folder, or into a folder holding a previous
-campaign of the same spec when resuming; it refuses anything else and never
-deletes a file it did not write.
+Folder rule (see :func:`inspect_folder`): muarc writes into a missing or
+empty folder (refused as by :func:`muarc.outputs.check_output_dir`: an empty
+name, ``.``, the home folder, a root, a symbolic link, a read-only parent),
+or into a folder holding a previous campaign of the same spec when resuming;
+it refuses anything else and never deletes a file it did not write.  Results
+are written as they complete (not staged and moved at the end as
+:func:`muarc.outputs.output_folder` does), so that nothing done is lost.
 """
 
 from __future__ import annotations
@@ -137,10 +140,18 @@ def inspect_folder(out: str | Path, spec: CampaignSpec, resume: bool) -> FolderS
         another spec; this campaign without ``resume``; or it holds more
         runs than ``spec`` asks for.
     """
+    from muarc.outputs import OutputError, check_output_dir
+
     path = Path(out)
     if path.exists() and not path.is_dir():
         raise CampaignFolderError(f"--out {path} is a file, expected a folder")
     if not path.exists() or not any(path.iterdir()):
+        # a new folder: the rules of every muarc output (no '', '.', home, root,
+        # symbolic link, read-only parent), see muarc.outputs.check_output_dir
+        try:
+            path = check_output_dir(path, kind="campaign").path
+        except OutputError as exc:
+            raise CampaignFolderError(f"--out: {exc}") from None
         return FolderState(path, False, np.zeros(0, dtype=np.int64), {})
     man = read_manifest(path)
     if not man:

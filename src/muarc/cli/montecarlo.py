@@ -11,6 +11,13 @@ from __future__ import annotations
 import argparse
 import sys
 
+_OPTION = {
+    "n_runs": "--runs",
+    "duration": "--duration",
+    "seed": "--seed",
+    "workers": "--workers",
+}
+
 
 # --- the one-case campaign (kept apart from the messages and the printed summary below)
 def montecarlo_spec(args: argparse.Namespace):
@@ -61,20 +68,36 @@ def _run_campaign(args: argparse.Namespace, spec):
 def run(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from muarc.studies.chen2013.monte_carlo import DEFAULT_SPREAD
+    from muarc.studies.chen2013.monte_carlo import (
+        MonteCarloError,
+        describe_spread,
+        monte_carlo_problems,
+    )
 
-    spec = montecarlo_spec(args)
-    if not args.quiet:
-        spread = ", ".join(f"{k} in [{lo:g}, {hi:g}]" for k, (lo, hi) in DEFAULT_SPREAD.items())
-        print(
-            f"{args.runs} runs of {args.controller} at {args.speed} speed; {spread}",
-            file=sys.stderr,
+    # every option is checked before anything is printed or run
+    problems = monte_carlo_problems(args.runs, args.duration, args.seed)
+    if args.workers is not None and args.workers < 1:
+        problems.append(("workers", f"workers must be an integer >= 1, got {args.workers}"))
+    if problems:
+        raise MonteCarloError(
+            "; ".join(f"argument {_OPTION[name]}: {msg}" for name, msg in problems)
         )
+    spec = montecarlo_spec(args)
+    what = {
+        "C1": "C1 = the printed K of eq. 20 + adaptive feedforward (not the synthesised K "
+        "of `muarc reproduce`)",
+        "C2": "C2 = PID + static feedforward",
+    }[args.controller]
+    speed = {"low": "0.4 m/s", "high": "1 m/s"}[args.speed]
+    if not args.quiet:
+        print(f"{args.runs} runs of {what}, {args.speed} speed ({speed}), {args.duration:g} s "
+              f"each, seed {args.seed}; twin parameters drawn uniformly: {describe_spread()}",
+              file=sys.stderr)  # fmt: skip
     res, cols = _run_campaign(args, spec)
     print(f"{'metric':<8}{'mean':>11}{'std':>11}{'max':>11}")
     for k in ("eM", "eF", "eS", "L2e", "L2u"):
         v = cols[k][np.isfinite(cols[k])]
-        scale, unit = (1.0, "") if k == "L2u" else (1e6, " um")
+        scale, unit = (1.0, " N") if k == "L2u" else (1e6, " um")
         mean, std, mx = (
             (scale * v.mean(), scale * v.std(), scale * v.max()) if v.size else (np.nan,) * 3
         )
@@ -89,14 +112,19 @@ def register(sub) -> None:
     p_mc = sub.add_parser(
         "montecarlo",
         help="run a paper case many times over random twin parameters",
-        description="Monte Carlo of C1/C2 over load, disturbance and friction of the twin "
-        "(a one-case `muarc campaign`).",
+        description=(
+            "Monte Carlo of C1/C2 over load, disturbance and friction of the twin "
+            "(a one-case `muarc campaign`). C1 uses the printed controller of eq. 20."
+        ),
     )
-    p_mc.add_argument("--controller", choices=["C1", "C2"], default="C1")
-    p_mc.add_argument("--speed", choices=["low", "high"], default="low")
+    p_mc.add_argument("--controller", choices=["C1", "C2"], default="C1",
+                      help="C1 (printed K of eq. 20 + ARC) or C2 (PID); default C1")  # fmt: skip
+    p_mc.add_argument("--speed", choices=["low", "high"], default="low",
+                      help="low (0.4 m/s) or high (1 m/s); default low")  # fmt: skip
     p_mc.add_argument("--runs", type=int, default=100, help="number of runs (default 100)")
-    p_mc.add_argument("--duration", type=float, default=20.0, help="seconds per run")
-    p_mc.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p_mc.add_argument("--duration", type=float, default=20.0,
+                      help="seconds per run (default 20)")  # fmt: skip
+    p_mc.add_argument("--seed", type=int, default=0, help="random seed >= 0 (default 0)")
     p_mc.add_argument("--quiet", action="store_true", help="no progress output")
     p_mc.add_argument(
         "--workers",
