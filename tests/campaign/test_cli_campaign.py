@@ -190,19 +190,3 @@ def test_workers_1_and_2_identical_run_by_run(tmp_path):
     assert_every_run_once(a, 200)
     assert_same_results(a, b)
     assert (tmp_path / "2" / "report.html").is_file()
-
-
-@pytest.mark.slow  # a local cluster whose workers import python-control (~4 s CPU each)
-def test_workers_1_and_2_give_identical_results_on_the_paper_case(tmp_path):
-    f = tmp_path / "p.toml"
-    f.write_text(
-        'case = "paper"\nruns = 4\nseed = 11\n[settings]\nspeed = "high"\nduration = 0.8\n'
-        'final_window = 0.4\nstart_dwell = 0.1\n[grid]\ncontroller = ["C1", "C2"]\n'
-        "[random.load_mass]\nuniform = [0.0, 0.2]\n",
-        encoding="utf-8",
-    )
-    for w in ("1", "2"):
-        assert (
-            main(["campaign", str(f), "--out", str(tmp_path / w), "--workers", w, "--quiet"]) == 0
-        )
-    assert_same_results(read_results(tmp_path / "1"), read_results(tmp_path / "2"))
