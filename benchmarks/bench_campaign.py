@@ -36,6 +36,7 @@ import muarc.studies.chen2013.campaigns as camp
 from muarc.campaign import parse_spec, read_results, register_case, run_campaign
 from muarc.campaign.spec import draw_seed
 from muarc.metrics import tracking_metrics
+from muarc.plant import twin as _twin
 from muarc.plant.twin import DigitalTwin
 from muarc.sim import loop as _loop
 from muarc.studies.chen2013 import run_paper_case
@@ -76,9 +77,12 @@ def spec_for(runs: int, duration: float, case: str = "paper"):
 
 def _cold_plants() -> None:
     # simulate() caches the plant discretisation per twin (32 twins): clear it so
-    # neither side reuses the other's (a run on a cached twin is faster)
-    _loop._plant_schur.cache_clear()
-    _loop._plant_disc_cached.cache_clear()
+    # neither side reuses the other's (a run on a cached twin is faster); the
+    # controller and trajectory caches stay warm (every run shares them)
+    for name in ("schur", "disc"):
+        _loop._CACHES.get(name, {}).clear()
+    _twin._linear_part.cache_clear()
+    _twin._stage_model.cache_clear()
 
 
 def bare_loop(runs: range, duration: float, K) -> float:

@@ -78,6 +78,8 @@ def test_three_files_and_contract_keys(quick_run):
         for case in ("C1", "C2", "C1_paperK"):
             assert METRICS <= set(r["experiments"][speed][case])
     assert r["timing_s"]["total"] > 0
+    # the report points to the campaign answering the trajectory question (issue 15)
+    assert "muarc campaign trajectory-sensitivity --out DIR" in (out / "report.md").read_text()
     # the comparison designs: the paper's printed G1 G2 and the data-driven weight
     assert set(r["design_variants"]) == {"paper_model", "data_weight"}
     assert r["design_variants"]["paper_model"]["rs_margin"] >= 1.13

@@ -27,6 +27,22 @@ _CASE_NAMES = {
 }
 
 
+#: what the shipped campaign ``trajectory-sensitivity`` found (20 paired draws of the twin's
+#: spread per cell, printed K of eq. 20; its report has the heat maps of every cell)
+TRAJECTORY_SENSITIVITY = (
+    "Sensitivity to the trajectory (not run here): the paper does not give its acceleration "
+    "and jerk limits (muarc uses amax = 10 m/s², jmax = 500 m/s³). The shipped campaign "
+    "`muarc campaign trajectory-sensitivity --out DIR` (amax 2.5 to 40 m/s², jmax 125 to "
+    "4000 m/s³, both speeds, 20 draws of the twin's spread per cell, C1 with the printed K of "
+    "eq. 20) maps the paired ratio C1/C2 in DIR/report.html. C1 beats C2 in eF in 58 of 60 "
+    "cells (median ratio 0.16 to 0.91). In eM it wins for jmax ≤ 500 m/s³ (ratio 0.46 to "
+    "0.96) and still at the default amax with jmax = 1000 m/s³ (0.89, every draw, both "
+    "speeds); it ties or loses for jmax ≥ 2000 m/s³ (1.00 to 1.71, except 0.89 at high "
+    "speed, amax = 20 m/s²), and at low speed with amax ≥ 20 m/s² and jmax ≥ 1000 m/s³ "
+    "(1.19 to 1.71, no draw won)."
+)
+
+
 def _f(x: float | None, nd: int = 3) -> str:
     if x is None or not np.isfinite(x):
         return "n/a"
@@ -481,6 +497,7 @@ def build_report(folder: Path, study: Any, *, twin: Any, cfg: Any) -> tuple[Path
                 + ".",
                 "Friction estimates B and Af are not separately identifiable from a motion with a "
                 "single speed level (they vary with speed, as the paper remarks).",
+                TRAJECTORY_SENSITIVITY,
             ],
             tables=tables,
             figures=figs,
