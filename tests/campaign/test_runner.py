@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -100,6 +101,18 @@ def test_folder_safety(tmp_path):
         _run(toy_spec(runs=2, seed=9), tmp_path / "c", resume=True)
     with pytest.raises(CampaignFolderError, match="resume with --runs 2 or more"):
         _run(spec.with_runs(1), tmp_path / "c", resume=True)
+
+
+@pytest.mark.parametrize(
+    ("name", "why"),
+    [("", "is an empty name"), (".", "is the current folder")],
+)
+def test_new_folder_follows_the_rules_of_muarc_outputs(tmp_path, monkeypatch, name, why):
+    monkeypatch.chdir(tmp_path)
+    msg = f"--out: output folder '{re.escape(name)}' {why}"
+    with pytest.raises(CampaignFolderError, match=msg):
+        _run(toy_spec(runs=2), name)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_resume_with_more_draws_computes_only_the_new_runs(tmp_path):

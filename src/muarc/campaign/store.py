@@ -142,6 +142,11 @@ def inspect_folder(out: str | Path, spec: CampaignSpec, resume: bool) -> FolderS
     """
     from muarc.outputs import OutputError, check_output_dir
 
+    if not os.fspath(out).strip():  # Path("") would be the current folder
+        try:
+            check_output_dir(out, kind="campaign")
+        except OutputError as exc:
+            raise CampaignFolderError(f"--out: {exc}") from None
     path = Path(out)
     if path.exists() and not path.is_dir():
         raise CampaignFolderError(f"--out {path} is a file, expected a folder")
