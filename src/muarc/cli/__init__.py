@@ -27,7 +27,17 @@ from muarc.errors import MuarcError
 __all__ = ["build_parser", "main"]
 
 #: verb modules, in the order ``muarc --help`` lists them
-VERBS = ("info", "identify", "design", "analyze", "simulate", "export", "reproduce", "montecarlo")
+VERBS = (
+    "info",
+    "identify",
+    "design",
+    "analyze",
+    "simulate",
+    "export",
+    "reproduce",
+    "montecarlo",
+    "campaign",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:
