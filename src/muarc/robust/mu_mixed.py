@@ -171,7 +171,7 @@ def _evaluate(
 #: smoothing schedule: temperature tau·β² from 1e-1 down by 10× per stage; each stage
 #: stops when phi decreases by less than STAGE_FTOL·tau·β² (a stage's minimiser is only
 #: within ~tau of the bound, the last one is finished by the polish in LMI coordinates)
-STAGE_FTOL = 1e-3
+STAGE_FTOL = 1e-5
 
 
 def _smoothing_chain(M, dpar, gpar, s0, tol, max_iter, stage_ftol=None) -> BfgsState:
