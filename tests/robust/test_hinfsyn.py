@@ -208,13 +208,18 @@ BAD = [
     (lambda: (_P, 1.0, 1), TypeError, "nmeas must be an int"),
     (lambda: (np.eye(2), 1, 1), TypeError, "StateSpace"),
     (lambda: (_with(_P, A=((0, 0), np.nan)), 1, 1), HinfAssumptionError, "NaN"),
-    (lambda: (_with(_P, D=((slice(0, 2), 2), 0.0)), 1, 1), HinfAssumptionError, "D12"),
-    (lambda: (_with(_P, D=((2, slice(0, 2)), 0.0)), 1, 1), HinfAssumptionError, "D21"),
     (lambda: (_unstabilisable(), 1, 1), HinfAssumptionError, "stabilisable"),
     (lambda: (_undetectable(), 1, 1), HinfAssumptionError, "detectable"),
-    (lambda: (_jw_zero_p12(), 1, 1), HinfAssumptionError, r"P12 .*w = 0 rad/s"),
-    (lambda: (_jw_zero_p21(), 1, 1), HinfAssumptionError, r"P21 .*w = 0 rad/s"),
-    (lambda: (_jw_zero_p12_at_2(), 1, 1), HinfAssumptionError, r"P12 .*w = 2 rad/s"),
+]
+
+# singular problems: refused with regularize=False (solved by default, see
+# tests/robust/test_hinf_singular.py)
+SINGULAR = [
+    (lambda: (_with(_P, D=((slice(0, 2), 2), 0.0)), 1, 1), "D12"),
+    (lambda: (_with(_P, D=((2, slice(0, 2)), 0.0)), 1, 1), "D21"),
+    (lambda: (_jw_zero_p12(), 1, 1), r"P12 .*w = 0 rad/s"),
+    (lambda: (_jw_zero_p21(), 1, 1), r"P21 .*w = 0 rad/s"),
+    (lambda: (_jw_zero_p12_at_2(), 1, 1), r"P12 .*w = 2 rad/s"),
 ]
 
 
@@ -225,6 +230,13 @@ def test_bad_inputs(make, exc, msg):
         hinfsyn(P, ny, nu)
 
 
+@pytest.mark.parametrize(("make", "msg"), SINGULAR)
+def test_singular_refused_without_regularization(make, msg):
+    P, ny, nu = make()
+    with pytest.raises(HinfAssumptionError, match=msg):
+        hinfsyn(P, ny, nu, regularize=False)
+
+
 def test_error_classes_are_builtin_subclasses():
     assert issubclass(HinfAssumptionError, ValueError)
     assert issubclass(HinfInfeasibleError, ValueError)
@@ -233,7 +245,7 @@ def test_error_classes_are_builtin_subclasses():
 
 def test_assumption_error_carries_tag():
     with pytest.raises(HinfAssumptionError) as ei:
-        hinfsyn(_jw_zero_p12(), 1, 1)
+        hinfsyn(_jw_zero_p12(), 1, 1, regularize=False)
     assert ei.value.assumption == "jw_zero_P12"
     assert ei.value.frequency == pytest.approx(0.0, abs=1e-9)
 
@@ -241,7 +253,7 @@ def test_assumption_error_carries_tag():
 @pytest.mark.parametrize(
     ("kw", "msg"),
     [
-        ({"method": "lmi"}, "method must be"),
+        ({"method": "lmj"}, "method must be"),
         ({"gamma_tol": 0.0}, "gamma_tol"),
         ({"shift": -1.0}, "shift must be"),
     ],

@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 
 from muarc.robust.blocks import BlockStructureError
-from muarc.robust.errors import HinfAssumptionError, PartitionError
+from muarc.robust.errors import (
+    HinfAssumptionError,
+    PartitionError,
+    RobustInputError,
+    RobustTypeError,
+)
 from muarc.robust.musyn import MusynInputError, musyn
 
 OMEGA = np.logspace(-3, 3, 61)
@@ -182,18 +187,18 @@ def _plant_unstabilisable():
 @pytest.mark.parametrize(
     ("plant", "args", "kwargs", "err", "match"),
     [
-        ("siso", (0, 1, BLK), {}, PartitionError, "nmeas must be an integer >= 1"),
-        ("siso", (1, 5, BLK), {}, PartitionError, "leave no exogenous channels"),
+        ("siso", (0, 1, BLK), {}, PartitionError, "nmeas must satisfy 1 <= nmeas < 3"),
+        ("siso", (1, 5, BLK), {}, PartitionError, "ncont must satisfy 1 <= ncont < 3"),
         ("siso", (1, 1, [[1, 1], [2, 2]]), {}, BlockStructureError, "needs 3 error outputs"),
         ("siso", (1, 1, None), {}, BlockStructureError, "blk is required"),
         ("siso", (1, 1, [[-1, 0], [1, 1]]), {}, BlockStructureError, "complex full blocks"),
         ("siso", (1, 1, BLK), {"max_iter": 0}, MusynInputError, "max_iter"),
         ("siso", (1, 1, BLK), {"d_order": "high"}, MusynInputError, "d_order"),
         ("siso", (1, 1, BLK), {"gamma_tol": 0.0}, MusynInputError, "gamma_tol must be in"),
-        ("siso", (1, 1, BLK, -OMEGA), {}, MusynInputError, "omega"),
+        ("siso", (1, 1, BLK, -OMEGA), {}, RobustInputError, "omega must hold finite"),
         ("nan", (1, 1, BLK), {}, HinfAssumptionError, "non-finite"),
         ("unstab", (1, 1, BLK), {}, HinfAssumptionError, "not stabilisable"),
-        ("tf", (1, 1, BLK), {}, MusynInputError, "StateSpace or GeneralizedPlant"),
+        ("tf", (1, 1, BLK), {}, RobustTypeError, "P must be a control.StateSpace"),
     ],
 )
 def test_bad_inputs_raise_quickly(plant, args, kwargs, err, match):

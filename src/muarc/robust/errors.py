@@ -1,12 +1,23 @@
 """Exception classes shared by :mod:`muarc.robust`.
 
-Every class subclasses a built-in exception so callers can catch either the
-specific class or the built-in (``ValueError``, ``RuntimeError``).
+Every class derives from :class:`muarc.errors.MuarcError` and from a built-in
+exception, so callers can catch the specific class, ``muarc.MuarcError`` or the
+built-in (``ValueError``, ``TypeError``, ``RuntimeError``)::
+
+    RobustError (MuarcError)
+    ├── RobustInputError (ValueError)    bad value of an argument
+    │   ├── PartitionError               channel counts / sizes inconsistent
+    │   ├── TimeBaseError                discrete-time or mixed time bases
+    │   ├── HinfAssumptionError          a standing H-inf assumption violated
+    │   ├── HinfInfeasibleError          no controller reaches the bound asked for
+    │   └── ReductionError               order reduction asked something impossible
+    ├── RobustTypeError (TypeError)      argument of the wrong type
+    └── HinfNumericalError (RuntimeError) the computation broke down
 """
 
 from __future__ import annotations
 
-from muarc.errors import MuarcError
+from muarc.errors import MuarcError, MuarcInputError, MuarcTypeError
 
 __all__ = [
     "HinfAssumptionError",
@@ -15,6 +26,9 @@ __all__ = [
     "PartitionError",
     "ReductionError",
     "RobustError",
+    "RobustInputError",
+    "RobustTypeError",
+    "TimeBaseError",
 ]
 
 
@@ -22,11 +36,23 @@ class RobustError(MuarcError):
     """Base class of every error raised by :mod:`muarc.robust`."""
 
 
-class PartitionError(RobustError, ValueError):
+class RobustInputError(RobustError, MuarcInputError):
+    """An argument of a :mod:`muarc.robust` function has an impossible value."""
+
+
+class RobustTypeError(RobustError, MuarcTypeError):
+    """An argument of a :mod:`muarc.robust` function has the wrong type."""
+
+
+class PartitionError(RobustInputError):
     """The channel partition of a plant is inconsistent (wrong sizes/counts)."""
 
 
-class HinfAssumptionError(RobustError, ValueError):
+class TimeBaseError(RobustInputError):
+    """A discrete-time system where a continuous-time one is required (or mixed)."""
+
+
+class HinfAssumptionError(RobustInputError):
     """A standing assumption of H-infinity synthesis is violated.
 
     Attributes
@@ -34,7 +60,8 @@ class HinfAssumptionError(RobustError, ValueError):
     assumption : str
         Short tag of the violated assumption: ``"stabilizable"``,
         ``"detectable"``, ``"rank_D12"``, ``"rank_D21"``, ``"jw_zero_P12"``,
-        ``"jw_zero_P21"``, ``"finite"``, ``"partition"``.
+        ``"jw_zero_P21"``, ``"finite"``, ``"partition"``, ``"continuous"``,
+        ``"states"``.
     frequency : float or None
         Frequency (rad/s) where a rank drops, when relevant.
     """
@@ -45,7 +72,7 @@ class HinfAssumptionError(RobustError, ValueError):
         self.frequency = frequency
 
 
-class HinfInfeasibleError(RobustError, ValueError):
+class HinfInfeasibleError(RobustInputError):
     """No stabilising controller achieves the requested bound ``gamma``.
 
     Attributes
@@ -66,5 +93,5 @@ class HinfNumericalError(RobustError, RuntimeError):
     """The gamma search or the controller formula broke down numerically."""
 
 
-class ReductionError(RobustError, ValueError):
+class ReductionError(RobustInputError):
     """Controller order reduction was asked something impossible."""

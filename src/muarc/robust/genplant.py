@@ -98,32 +98,35 @@ def lft(P, K, nmeas: int | None = None, ncont: int | None = None) -> ct.StateSpa
 
     Parameters
     ----------
-    P : GeneralizedPlant or control.StateSpace
-        Plant; for a StateSpace give ``nmeas`` and ``ncont``.
-    K : control.StateSpace, control.TransferFunction or array
-        Controller, ``ncont x nmeas``.
+    P : GeneralizedPlant, control.StateSpace or control.TransferFunction
+        Continuous-time plant; for a StateSpace give ``nmeas`` and ``ncont``.
+    K : control.StateSpace, control.TransferFunction, number or 2-D array
+        Continuous-time controller (or static gain), ``ncont x nmeas``.
 
     Returns
     -------
     control.StateSpace
         Closed loop from the remaining inputs to the remaining outputs.
+
+    Raises
+    ------
+    RobustTypeError, TimeBaseError, PartitionError, HinfAssumptionError, RobustInputError
+        Bad plant or controller (:mod:`muarc.robust.plant_check`); a
+        discrete-time K is refused.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> P = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
+    >>> cl = lft(P, -2.0, 1, 1)  # u = -2 y:  x' = -3 x + w
+    >>> float(cl.A[0, 0])
+    -3.0
     """
-    sys, nmeas, ncont = plant_partition(
-        P, nmeas, ncont, PartitionError("lft(P, K) on a StateSpace needs nmeas and ncont")
-    )
-    return _ss(lft_lower_arrays(ss_arrays(sys), ss_arrays(K), nmeas, ncont))
+    from muarc.robust.plant_check import as_controller, as_generalized_plant
 
-
-def plant_partition(P, nmeas, ncont, missing: Exception):
-    """``(sys, nmeas, ncont)``: from a GeneralizedPlant, or a StateSpace with both counts.
-
-    Raises ``missing`` when a StateSpace comes without the counts.
-    """
-    if isinstance(P, GeneralizedPlant):
-        return P.sys, P.nmeas, P.ncont
-    if nmeas is None or ncont is None:
-        raise missing
-    return P, nmeas, ncont
+    pd = as_generalized_plant(P, nmeas, ncont)
+    _, kk = as_controller(K, pd.nmeas, pd.ncont)
+    return _ss(lft_lower_arrays(pd.arrays, kk, pd.nmeas, pd.ncont))
 
 
 def upper_lft(P, Delta, n_out: int | None = None, n_in: int | None = None) -> ct.StateSpace:

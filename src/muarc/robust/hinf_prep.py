@@ -11,7 +11,9 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-__all__ = ["balance_states", "jw_rank_drop", "pbh_rank_drop", "shift_jw_poles"]
+from muarc.robust.errors import RobustInputError
+
+__all__ = ["balance_states", "jw_axis_mask", "jw_rank_drop", "pbh_rank_drop", "shift_jw_poles"]
 
 
 def balance_states(a, b, c):
@@ -30,58 +32,106 @@ def balance_states(a, b, c):
         return a * (1 / sc)[:, None] * sc[None, :], b / sc[:, None], c * sc[None, :]
 
 
-def _jw_mask(ev, anorm):
-    return np.abs(ev.real) <= 1e-9 * anorm + 1e-8 * np.abs(ev)
+def jw_axis_mask(a: np.ndarray, ev: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues of ``a`` and a mask of those on the imaginary axis to rounding accuracy.
+
+    ``lam`` counts as an imaginary-axis eigenvalue when
+    ``|Re lam| <= 10 eps ||A||_F kappa(lam) + 1e-8 |lam|``, with
+    ``kappa = 1 / |w^H v|`` its condition number (unit left / right
+    eigenvectors): the first term is the first-order rounding error of a
+    computed eigenvalue (Wilkinson), so a Jordan pair at 0 (a double
+    integrator, computed as +-1e-8 ||A||) is caught, while a simple unstable
+    pole at +1e-3 next to a pole at -1e6 (error ~1e-10) is not; the second
+    term takes modes damped below 1e-8 as undamped.
+    """
+    if ev is None:
+        ev, wl, vr = sla.eig(a, left=True, right=True)
+    else:
+        _, wl, vr = sla.eig(a, left=True, right=True)
+    wl = wl / np.linalg.norm(wl, axis=0, keepdims=True)
+    vr = vr / np.linalg.norm(vr, axis=0, keepdims=True)
+    kappa = 1.0 / np.maximum(np.abs(np.sum(wl.conj() * vr, axis=0)), 1e-300)
+    err = 10.0 * np.finfo(float).eps * np.linalg.norm(a) * kappa
+    return ev, np.abs(ev.real) <= err + 1e-8 * np.abs(ev)
 
 
 def shift_jw_poles(a, shift):
-    """Move imaginary-axis eigenvalues of ``a`` to Re = -eps (A - eps Z1 Z1')."""
+    """Move imaginary-axis eigenvalues of ``a`` to Re = -eps (A - eps Z1 Z1').
+
+    The eigenvalues selected are those of :func:`jw_axis_mask`; ``Z1`` is an
+    orthonormal basis of their invariant subspace (ordered real Schur form).
+    Default ``eps`` (``shift=None``): 1e-3 x the smallest nonzero |eigenvalue|.
+    """
     n = a.shape[0]
+    if shift is not None:
+        eps = float(shift)
+        if not np.isfinite(eps) or eps < 0:
+            raise RobustInputError(f"shift must be None or a finite float >= 0, got {shift!r}")
     if n == 0:
         return a, 0.0, ()
-    anorm = max(np.linalg.norm(a, 1), 1e-300)
-    ev = np.linalg.eigvals(a)
-    on = _jw_mask(ev, anorm)
+    ev, on = jw_axis_mask(a)
     if not on.any():
         return a, 0.0, ()
+    anorm = max(np.linalg.norm(a, 1), 1e-300)
     if shift is None:
         nz = np.abs(ev[~on])
         nz = nz[nz > 1e-8 * anorm]
         base = float(nz.min()) if nz.size else max(float(np.abs(ev).max()), 1.0)
         eps = 1e-3 * base
-    else:
-        eps = float(shift)
-        if not np.isfinite(eps) or eps < 0:
-            raise ValueError(f"shift must be None or a finite float >= 0, got {shift!r}")
-        if eps == 0.0:
-            return a, 0.0, ()
-    thr = 1e-9 * anorm
+    elif eps == 0.0:
+        return a, 0.0, ()
+    flagged = ev[on]
 
     def sel(re, im):
-        return abs(re) <= thr + 1e-8 * np.hypot(re, im)
+        lam = complex(re, im)
+        return bool(on[int(np.argmin(np.abs(ev - lam)))])
 
     _, z, sdim = sla.schur(a, output="real", sort=sel)
     z1 = z[:, :sdim]
-    return a - eps * (z1 @ z1.T), eps, tuple(complex(x) for x in ev[on])
+    return a - eps * (z1 @ z1.T), eps, tuple(complex(x) for x in flagged)
 
 
 def pbh_rank_drop(a, m, side):
-    """Eigenvalues lam of a with Re >= -tol where [a - lam I, m] (side='right') or
-    [a - lam I; m] (side='left') loses rank; returns the first offending lam or None."""
+    """First closed-right-half-plane eigenvalue of ``a`` that ``m`` does not reach / see.
+
+    PBH test: ``[a - lam I, m]`` (``side='right'``, controllability) or
+    ``[a - lam I; m]`` (``side='left'``, observability) loses rank.  A mode is
+    flagged only when both (i) the smallest singular value of that matrix is
+    below ``1e-9 ||[a, m]||`` and (ii) the unit left (right) eigenvector ``w``
+    has ``||w^H m|| <= 1e-10 ||m||`` (``||m v||``): with a fast pole or zero in
+    the plant (a D-scale zero at 1e5 rad/s) ``||a||`` is so large that (i) alone
+    flags a well-controllable integrator, and (ii) alone is unreliable for
+    nearly defective eigenvalues.  Modes with ``Re lam < -(1e-8 |lam| + 1e-12
+    ||a||)`` are stable and skipped (relative to the mode: a slow stable pole
+    of a stiff plant is not mistaken for an unstable one).  Returns None if
+    every such mode passes.
+    """
     n = a.shape[0]
     if n == 0:
         return None
     anorm = np.linalg.norm(a, 1) + (np.linalg.norm(m, 1) if m.size else 0.0) + 1e-300
-    for lam in np.linalg.eigvals(a):
-        if lam.real < -1e-9 * anorm:
+    mnorm = np.linalg.norm(m, 2) if m.size else 0.0
+    ev, wl, vr = sla.eig(a, left=True, right=True)
+    for k, lam in enumerate(ev):
+        if lam.real < -(1e-8 * abs(lam) + 1e-12 * anorm):
             continue
+        if mnorm == 0.0:
+            return lam
         blk = (
             np.hstack([a - lam * np.eye(n), m])
             if side == "right"
             else np.vstack([a - lam * np.eye(n), m])
         )
         s = np.linalg.svd(blk, compute_uv=False)
-        if s[-1] <= 1e-9 * anorm:
+        if s[-1] > 1e-9 * anorm:
+            continue
+        if side == "right":
+            w = wl[:, k] / np.linalg.norm(wl[:, k])
+            res = np.linalg.norm(w.conj() @ m)
+        else:
+            v = vr[:, k] / np.linalg.norm(vr[:, k])
+            res = np.linalg.norm(m @ v)
+        if res <= 1e-10 * mnorm:
             return lam
     return None
 

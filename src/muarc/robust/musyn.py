@@ -8,7 +8,9 @@ Each iteration k:
 2. μ-step: complex μ upper bound of Fl(P, K)(jω) on the grid, with the
    optimal per-frequency D-scale magnitudes d_i(ω);
 3. D-fit: stable, minimum-phase D_i(s) fitted to d_i(ω)
-   (:mod:`muarc.robust.dfit`), for the next K-step.
+   (:mod:`muarc.robust.dfit`), poles and zeros kept within a decade of the
+   grid (:mod:`muarc.robust.musyn_dscales`), for the next K-step.  If the
+   K-step fails on the D-scaled plant, D is refitted with lower orders.
 
 Since ‖D Fl(P, K_k) D⁻¹‖∞ is what the K-step minimises, the fitted-D peak of
 iteration k bounds γ of iteration k+1 from above; μ itself is not monotone, so
@@ -33,11 +35,13 @@ from muarc.robust.errors import (
     HinfAssumptionError,
     HinfInfeasibleError,
     HinfNumericalError,
-    PartitionError,
     RobustError,
+    RobustInputError,
 )
-from muarc.robust.genplant import GeneralizedPlant, ss_arrays
+from muarc.robust.genplant import ss_arrays
 from muarc.robust.mussv import mussv
+from muarc.robust.musyn_dscales import clamp_d_fit
+from muarc.robust.plant_check import as_controller, as_frequency_grid, as_generalized_plant
 
 __all__ = [
     "MusynInputError",
@@ -51,7 +55,7 @@ __all__ = [
 ]
 
 
-class MusynInputError(RobustError, ValueError):
+class MusynInputError(RobustInputError):
     """Bad arguments to :func:`musyn` (grid, options, non-finite data)."""
 
 
@@ -125,7 +129,9 @@ class MusynResult:
     blk : numpy.ndarray
         Block structure used (MATLAB form).
     message : str
-        Reason of a ``"kstep_failed"`` stop (empty otherwise).
+        Reason of a ``"kstep_failed"`` stop, and K-step fallbacks taken (a D
+        refitted with a lower order when the K-step failed on the D-scaled
+        plant); empty otherwise.
     """
 
     K: ct.StateSpace
@@ -235,80 +241,75 @@ def scale_plant(
     return ct.series(_block_diag_ss(right), sys, _block_diag_ss(left))
 
 
-def _as_plant(P, nmeas, ncont) -> tuple[ct.StateSpace, int, int, np.ndarray | None]:
-    blk_default = None
-    if isinstance(P, GeneralizedPlant):
-        if (nmeas is not None and nmeas != P.nmeas) or (ncont is not None and ncont != P.ncont):
-            raise PartitionError(
-                f"nmeas/ncont ({nmeas}, {ncont}) differ from the GeneralizedPlant's "
-                f"({P.nmeas}, {P.ncont})"
-            )
-        return P.sys, P.nmeas, P.ncont, P.blk()
-    if isinstance(P, ct.TransferFunction):
-        P = ct.tf2ss(P)
-    if not isinstance(P, ct.StateSpace):
+def _as_plant(P, nmeas, ncont, blk=None, *, stabilizable=False):
+    """The plant boundary (:func:`muarc.robust.plant_check.as_generalized_plant`)."""
+    pd = as_generalized_plant(P, nmeas, ncont, blk, stabilizable=stabilizable)
+    return pd.sys, pd.nmeas, pd.ncont, pd.blk
+
+
+#: largest D-scale order accepted (each order adds 2 states per scaled channel to K)
+MAX_D_ORDER = 12
+
+
+def _check_int(value, name: str, lo: int, hi: int | None = None) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        raise MusynInputError(f"{name} must be an integer >= {lo}, found {value!r}")
+    if value < lo or (hi is not None and value > hi):
+        rng = f"in [{lo}, {hi}]" if hi is not None else f">= {lo}"
+        raise MusynInputError(f"{name} must be an integer {rng}, found {value!r}")
+    return int(value)
+
+
+def _check_d_order(d_order, nblocks: int, n_omega: int):
+    """'auto', an int, or one int per block; each <= the bound the grid allows."""
+    bound = min(MAX_D_ORDER, max((n_omega - 1) // 2, 0))
+    why = (
+        f"<= {bound} (at most {MAX_D_ORDER}, and 2 n + 1 fit parameters need "
+        f"n <= (len(omega) - 1) / 2 = {(n_omega - 1) // 2})"
+    )
+    if isinstance(d_order, str):
+        if d_order != "auto":
+            raise MusynInputError(f"d_order must be an int, a list or 'auto', found {d_order!r}")
+        return d_order
+    items = [d_order] if isinstance(d_order, int | np.integer) else d_order
+    try:
+        items = list(items)
+    except TypeError:
         raise MusynInputError(
-            f"P must be a control.StateSpace or GeneralizedPlant, found {type(P).__name__}"
+            f"d_order must be an int, a list or 'auto', found {d_order!r}"
+        ) from None
+    for o in items:
+        if isinstance(o, bool) or not isinstance(o, int | np.integer) or not 0 <= o <= bound:
+            raise MusynInputError(f"d_order entries must be integers >= 0 and {why}, found {o!r}")
+    return d_order
+
+
+def _call_synthesis(synthesis, p_scaled, nmeas, ncont):
+    out = synthesis(p_scaled, nmeas, ncont)
+    if not (isinstance(out, tuple | list) and len(out) == 2):
+        raise MusynInputError(
+            "synthesis(P, nmeas, ncont) must return a pair (K, gamma), returned "
+            f"{type(out).__name__}"
         )
-    if not P.isctime():
-        raise MusynInputError("P must be continuous time (dt = 0)")
-    for name, v in (("nmeas", nmeas), ("ncont", ncont)):
-        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
-            raise PartitionError(f"{name} must be an integer >= 1, found {v!r}")
-    if nmeas >= P.noutputs or ncont >= P.ninputs:
-        raise PartitionError(
-            f"nmeas={nmeas}, ncont={ncont} leave no exogenous channels: P has "
-            f"{P.noutputs} outputs and {P.ninputs} inputs"
-        )
-    return P, int(nmeas), int(ncont), blk_default
-
-
-def _check_finite_and_stabilisable(sys: ct.StateSpace, nmeas: int, ncont: int) -> None:
-    a, b, c, d = ss_arrays(sys)
-    if not all(np.all(np.isfinite(x)) for x in (a, b, c, d)):
-        raise HinfAssumptionError("P has non-finite (NaN/inf) entries", assumption="finite")
-    if a.size == 0:
-        return
-    b2 = b[:, -ncont:]
-    c2 = c[-nmeas:, :]
-    scale = max(1.0, float(np.max(np.abs(a))))
-    # PBH with (left/right) eigenvectors, relative to ||B2|| and ||C2||
-    lam, wl, vr = _eig_lr(a)
-    nb = max(float(np.linalg.norm(b2)), 1e-300)
-    nc = max(float(np.linalg.norm(c2)), 1e-300)
-    for k, lk in enumerate(lam):
-        if lk.real < -1e-9 * scale:
-            continue
-        if np.linalg.norm(wl[:, k].conj() @ b2) < 1e-10 * nb:
-            raise HinfAssumptionError(
-                f"(A, B2) is not stabilisable: mode at {lk:.4g} is uncontrollable from u",
-                assumption="stabilizable",
-            )
-        if np.linalg.norm(c2 @ vr[:, k]) < 1e-10 * nc:
-            raise HinfAssumptionError(
-                f"(C2, A) is not detectable: mode at {lk:.4g} is unobservable from y",
-                assumption="detectable",
-            )
-
-
-def _eig_lr(a: np.ndarray):
-    import scipy.linalg as sla
-
-    lam, wl, vr = sla.eig(a, left=True, right=True)
-    wl = wl / np.linalg.norm(wl, axis=0, keepdims=True)
-    vr = vr / np.linalg.norm(vr, axis=0, keepdims=True)
-    return lam, wl, vr
+    K, gamma = out
+    try:
+        K, _ = as_controller(K, nmeas, ncont, name="the K returned by synthesis")
+        gamma = float(gamma)
+    except (RobustError, TypeError, ValueError) as exc:
+        raise MusynInputError(f"synthesis returned an unusable (K, gamma): {exc}") from None
+    return K, gamma
 
 
 def _hinf_candidates(
-    sys: ct.StateSpace, nmeas: int, ncont: int, gamma_tol: float
+    sys: ct.StateSpace, nmeas: int, ncont: int, gamma_tol: float, bound: float | None = None
 ) -> list[tuple[ct.StateSpace, float]]:
-    """K-step candidates from :func:`muarc.robust.hinfsyn.hinfsyn`.
+    """K-step candidates from :func:`muarc.robust.hinfsyn.hinfsyn` (certified gammas).
 
-    The own two-Riccati solver (balanced Hamiltonians, automatic
-    imaginary-axis pole shift) is used; SLICOT SB10FD is a fallback only if it
-    raises (not observed on the paper's D-scaled plants since the Riccati
-    tolerance fix, kept as a safety net).
+    The default (own two-Riccati) solver first; SLICOT SB10FD too when it
+    fails, or when its gamma exceeds ``1.02 x bound`` (``bound``: the
+    D-scaled peak of the previous controller, a level known to be reachable
+    up to off-grid peaks): on numerically hard D-scaled plants the two
+    solvers' feasibility tests can disagree, and the better loop is picked.
     """
     from muarc.robust.hinfsyn import hinfsyn
 
@@ -320,13 +321,16 @@ def _hinf_candidates(
         ValueError,
         ArithmeticError,
     )
+    out = []
     for kw in ({}, {"method": "slycot"}):
         try:
             res = hinfsyn(sys, nmeas, ncont, gamma_tol=gamma_tol, **kw)
         except errors:
             continue
-        return [(res.K, float(res.gamma))]
-    return []
+        out.append((res.K, float(res.gamma)))
+        if bound is None or res.gamma <= 1.02 * bound:
+            break
+    return out
 
 
 # ----------------------------------------------------------------------------
@@ -396,52 +400,88 @@ def musyn(
         For inconsistent channel counts, a blk not matching P, an
         unstabilisable/undetectable or non-finite plant, or bad options.
     """
-    sys, nmeas, ncont, blk_default = _as_plant(P, nmeas, ncont)
-    if blk is None:
-        if blk_default is None:
-            raise BlockStructureError("blk is required when P is a StateSpace")
-        blk = blk_default
-    bs = BlockStructure.from_matlab(blk)
+    if blk is not None and not isinstance(blk, BlockStructure):
+        blk = BlockStructure.from_matlab(blk)
+    sys, nmeas, ncont, bs = _as_plant(P, nmeas, ncont, blk, stabilizable=True)
+    if bs is None:
+        raise BlockStructureError("blk is required when P is a StateSpace")
     if bs.has_real or bs.has_repeated_scalar:
         raise BlockStructureError(
             "musyn supports complex full blocks and 1x1 complex scalars only, "
             f"found blk {bs.to_matlab().tolist()}"
         )
-    nz, nwi = sys.noutputs - nmeas, sys.ninputs - ncont
-    if bs.m_shape != (nz, nwi):
-        raise BlockStructureError(
-            f"blk {bs.to_matlab().tolist()} needs {bs.m_shape[0]} error outputs and "
-            f"{bs.m_shape[1]} exogenous inputs, P has {nz} and {nwi}"
-        )
-    if isinstance(max_iter, bool) or not isinstance(max_iter, int | np.integer) or max_iter < 1:
-        raise MusynInputError(f"max_iter must be an integer >= 1, found {max_iter!r}")
-    if not (np.isfinite(tol) and tol >= 0):
-        raise MusynInputError(f"tol must be finite and >= 0, found {tol!r}")
-    if not (np.isfinite(gamma_tol) and 0 < gamma_tol < 1):
+    _check_int(max_iter, "max_iter", 1)
+    for name, v, lo in (("tol", tol, 0.0), ("auto_tol", auto_tol, 0.0)):
+        if isinstance(v, bool) or not isinstance(v, int | float | np.floating | np.integer):
+            raise MusynInputError(f"{name} must be a float >= {lo}, found {v!r}")
+        if not (np.isfinite(v) and v >= lo):
+            raise MusynInputError(f"{name} must be finite and >= {lo}, found {v!r}")
+    if isinstance(gamma_tol, bool) or not (np.isfinite(gamma_tol) and 0 < gamma_tol < 1):
         raise MusynInputError(f"gamma_tol must be in (0, 1), found {gamma_tol!r}")
+    if initial_d is not None and not isinstance(initial_d, DScaleFit):
+        raise MusynInputError(
+            f"initial_d must be a DScaleFit (e.g. a previous result's .d_fit) or None, "
+            f"found {type(initial_d).__name__}"
+        )
+    if synthesis is not None and not callable(synthesis):
+        raise MusynInputError(
+            f"synthesis must be callable (P, nmeas, ncont) -> (K, gamma), found "
+            f"{type(synthesis).__name__}"
+        )
+    if omega is None:
+        omega = default_omega(sys)
+    else:
+        omega = as_frequency_grid(omega, "omega", min_size=2)
+    _check_int(max_d_order, "max_d_order", 0, min(MAX_D_ORDER, (omega.size - 1) // 2))
     auto = isinstance(d_order, str)
-    if auto and d_order != "auto":
-        raise MusynInputError(f"d_order must be an int, a list or 'auto', found {d_order!r}")
-    _check_finite_and_stabilisable(sys, nmeas, ncont)
-    omega = default_omega(sys) if omega is None else np.asarray(omega, dtype=float)
-    if omega.ndim != 1 or omega.size < 2 or not np.all(np.isfinite(omega)) or np.any(omega <= 0):
-        raise MusynInputError("omega must be a 1-D grid of >= 2 finite frequencies > 0 rad/s")
+    _check_d_order(d_order, bs.nblocks, omega.size)
+    if initial_d is not None and len(initial_d.fits) != bs.nblocks:
+        raise MusynInputError(
+            f"initial_d has {len(initial_d.fits)} D-scales, blk has {bs.nblocks} blocks"
+        )
 
     p_resp = freqresp_arrays(*ss_arrays(sys), omega)
     d_fit = initial_d
     history: list[MusynIteration] = []
     best = None  # (mu_peak, iteration, K, gamma, mu_upper, d_scales, d_fit_next, peak_w)
     status = "max_iter"
-    failure = ""
+    notes: list[str] = []
+    last_fit = None  # (d_scales, weights, M) of the last mu-step, for a K-step fallback
+    last_k = None  # the controller of the last iteration
     rises = 0
     for it in range(1, int(max_iter) + 1):
         t0 = time.perf_counter()
         p_scaled = sys if d_fit is None else scale_plant(sys, bs, d_fit, nmeas, ncont)
+        bound = None if d_fit is None else d_fit.scaled_peak
         if synthesis is None:
-            cands = _hinf_candidates(p_scaled, nmeas, ncont, gamma_tol)
+            cands = _hinf_candidates(p_scaled, nmeas, ncont, gamma_tol, bound)
         else:
-            cands = [synthesis(p_scaled, nmeas, ncont)]
+            cands = [_call_synthesis(synthesis, p_scaled, nmeas, ncont)]
+        if last_k is not None and d_fit is not None and bound is not None:
+            # the previous controller reaches ~bound on this D: a K-step that does
+            # worse on the grid is not taken (D-K then stops on its best iterate)
+            cands.append((last_k, float(bound)))
         picked = _pick_controller(cands, p_resp, omega, bs, d_fit, nmeas, ncont, sys)
+        if picked is None and d_fit is not None and last_fit is not None:
+            # numerically hard D-scaled plant (e.g. a fitted zero far above the grid
+            # next to a slow pole): lower D orders fitted to the same mu-step data
+            dsc_prev, w_prev, m_prev = last_fit
+            for order in range(max(d_fit.orders) - 1, -1, -1):
+                d_try = fit_d_scales(omega, dsc_prev, bs, order, weights=w_prev, M=m_prev)
+                d_try = clamp_d_fit(d_try, omega, bs, m_prev)
+                p_try = scale_plant(sys, bs, d_try, nmeas, ncont)
+                if synthesis is None:
+                    cands = _hinf_candidates(p_try, nmeas, ncont, gamma_tol)
+                else:
+                    cands = [_call_synthesis(synthesis, p_try, nmeas, ncont)]
+                picked = _pick_controller(cands, p_resp, omega, bs, d_try, nmeas, ncont, sys)
+                if picked is not None:
+                    notes.append(
+                        f"iteration {it}: K-step failed with D order {max(d_fit.orders)}; "
+                        f"D refitted with order {order}"
+                    )
+                    d_fit = d_try
+                    break
         if picked is None:
             if best is None:
                 raise HinfInfeasibleError(
@@ -451,9 +491,10 @@ def musyn(
             # the D-scaled plant broke an H-inf assumption or the solver (e.g. a
             # fitted D pole near s = 0): keep the best controller so far
             status = "kstep_failed"
-            failure = f"iteration {it}: no stabilising controller from the K-step"
+            notes.append(f"iteration {it}: no stabilising controller from the K-step")
             break
         K, gamma = picked
+        last_k = K
         t1 = time.perf_counter()
         k_resp = freqresp_arrays(*ss_arrays(K), omega)
         M = closed_loop_response(p_resp, k_resp, nmeas, ncont)
@@ -487,6 +528,8 @@ def musyn(
                 )
             else:
                 new_fit = fit_d_scales(omega, mu.d_scales, bs, d_order, weights=weights, M=M)
+            new_fit = clamp_d_fit(new_fit, omega, bs, M)
+            last_fit = (np.asarray(mu.d_scales), weights, M)
         t3 = time.perf_counter()
         rec = MusynIteration(
             iteration=it,
@@ -531,5 +574,5 @@ def musyn(
         d_scales=dsc,
         d_fit=fit_best,
         blk=bs.to_matlab(),
-        message=failure,
+        message="; ".join(notes),
     )

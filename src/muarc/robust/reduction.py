@@ -26,7 +26,8 @@ import numpy as np
 import scipy.linalg as sla
 
 from muarc.robust.errors import ReductionError
-from muarc.robust.genplant import lft_lower_arrays, plant_partition, ss_arrays
+from muarc.robust.genplant import lft_lower_arrays, ss_arrays
+from muarc.robust.plant_check import as_controller, as_generalized_plant
 
 __all__ = ["ReductionResult", "reduce_controller"]
 
@@ -117,7 +118,7 @@ def reduce_controller(
     Parameters
     ----------
     K : control.StateSpace or TransferFunction
-        Controller ``u = K y``.
+        Continuous-time controller ``u = K y`` (discrete time is refused).
     order : int
         Target number of states (>= number of unstable/near-integrator poles).
     P : GeneralizedPlant or control.StateSpace, optional
@@ -133,20 +134,36 @@ def reduce_controller(
     Returns
     -------
     ReductionResult
+
+    Raises
+    ------
+    ReductionError
+        Impossible order / method / options.
+    RobustTypeError, TimeBaseError, PartitionError, RobustInputError
+        Bad K or P (:mod:`muarc.robust.plant_check`), e.g. a discrete-time K.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> K = ct.ss(ct.tf([1.0, 3.0], [1.0, 11.0, 10.0]))
+    >>> r = reduce_controller(K, 1)
+    >>> r.order, r.K.nstates
+    (1, 1)
     """
     if method not in ("balanced", "weighted"):
         raise ReductionError(f"method must be 'balanced' or 'weighted', got {method!r}")
-    a, b, c, d = ss_arrays(K)
+    if P is not None:
+        pd = as_generalized_plant(P, nmeas, ncont)
+        nmeas, ncont, pa = pd.nmeas, pd.ncont, pd.arrays
+    elif method == "weighted":
+        raise ReductionError("method='weighted' needs the plant P")
+    # continuous-time K only: the Gramians below are continuous-time Lyapunov solutions
+    _, (a, b, c, d) = as_controller(K, nmeas, ncont)
     n = a.shape[0]
     if isinstance(order, bool) or not isinstance(order, int | np.integer) or not 0 <= order <= n:
         raise ReductionError(f"order must be an int in [0, {n}], got {order!r}")
-    if P is not None:
-        psys, nmeas, ncont = plant_partition(
-            P, nmeas, ncont, ReductionError("P given as StateSpace needs nmeas and ncont")
-        )
-        pa = ss_arrays(psys)
-    elif method == "weighted":
-        raise ReductionError("method='weighted' needs the plant P")
+    if not (isinstance(slow_tol, float | int) and np.isfinite(slow_tol) and 0 <= slow_tol < 1):
+        raise ReductionError(f"slow_tol must be a float in [0, 1), got {slow_tol!r}")
     (as_, bs, cs), (au, bu, cu) = _split(a, b, c, slow_tol)
     nu_ = au.shape[0]
     if order < nu_:

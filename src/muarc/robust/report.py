@@ -23,13 +23,15 @@ import control as ct
 import numpy as np
 
 from muarc.robust.blocks import BlockStructure, BlockStructureError
+from muarc.robust.errors import RobustTypeError
 from muarc.robust.genplant import GeneralizedPlant, lft, ss_arrays
 from muarc.robust.mussv import mussv
-from muarc.robust.musyn import (
-    _as_plant,
-    closed_loop_response,
-    default_omega,
-    freqresp_arrays,
+from muarc.robust.musyn import closed_loop_response, default_omega, freqresp_arrays
+from muarc.robust.plant_check import (
+    as_controller,
+    as_frequency_grid,
+    as_generalized_plant,
+    as_system,
 )
 
 __all__ = ["RobustReport", "exact_rs_peak", "refine_grid", "robust_report"]
@@ -43,6 +45,11 @@ class RobustReport:
     ----------
     stable : bool
         Nominal closed loop Fl(P, K) internally stable (all poles Re < 0).
+        When False, Δ = 0 already destabilises the loop: ``mu_rs``, ``mu_np``,
+        ``mu_rp`` and ``mu_rs_lower`` are inf, ``rs_margin`` (and
+        ``rs_margin_exact`` where defined) 0, the peak frequencies NaN and
+        ``destabilizing_delta`` zero; the curves are still the frequency-wise
+        values of the (unstable) loop's response.
     closed_loop_poles : numpy.ndarray
     mu_rs, mu_np, mu_rp : float
         Peak upper bounds of μ_RS (uncertainty blocks), σ̄ of the performance
@@ -51,7 +58,7 @@ class RobustReport:
     omega_rs, omega_np, omega_rp : float
         Frequencies of those peaks.
     rs_margin : float
-        1 / mu_rs (inf if mu_rs == 0).
+        1 / mu_rs (inf if mu_rs == 0; 0 for an unstable nominal loop).
     mu_rs_grid : float
         Peak of μ_RS on the analysis grid alone.
     mu_rs_lower : float
@@ -115,6 +122,12 @@ def refine_grid(omega: np.ndarray, poles: np.ndarray, zeta_max: float = 0.3) -> 
     return np.unique(np.concatenate([omega, extra]))
 
 
+def ex_possible(bs: BlockStructure) -> bool:
+    """The RS peak has a grid-free value: one complex full uncertainty block."""
+    unc = bs.blocks[:-1]
+    return len(unc) == 1 and unc[0].kind == "complex_full"
+
+
 def exact_rs_peak(
     sys: ct.StateSpace, K: ct.StateSpace, bs: BlockStructure, nmeas: int, ncont: int
 ) -> tuple[float, float] | None:
@@ -154,8 +167,8 @@ def robust_report(
     ----------
     P : control.StateSpace or GeneralizedPlant
         Generalised plant, inputs ``[w, u]``, outputs ``[z, y]``.
-    K : control.StateSpace or control.TransferFunction
-        Controller (``u = K y``).
+    K : control.StateSpace, control.TransferFunction or 2-D array (static gain)
+        Continuous-time controller (``u = K y``).
     blk : list of [r, c] or BlockStructure, optional
         All blocks, performance block last (default: the GeneralizedPlant's).
     omega : numpy.ndarray, optional
@@ -171,33 +184,65 @@ def robust_report(
     Returns
     -------
     RobustReport
+
+    Raises
+    ------
+    RobustTypeError, TimeBaseError, PartitionError, HinfAssumptionError, RobustInputError
+        Through the plant boundary (:mod:`muarc.robust.plant_check`): P or K
+        of the wrong type, discrete-time K or P, NaN/inf entries, wrong sizes,
+        a bad grid.
+    BlockStructureError
+        ``blk`` missing or not matching the channels.
+
+    Examples
+    --------
+    >>> import control as ct, numpy as np
+    >>> P = ct.ss([[-1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [-1.0]],
+    ...           [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+    >>> r = robust_report(P, ct.ss([], [], [], [[0.5]]), [[1, 1], [1, 1]],
+    ...                   np.logspace(-2, 2, 41), refine=False)
+    >>> r.stable, round(r.mu_rs, 4)
+    (True, 0.6667)
+    >>> robust_report(P, ct.ss([], [], [], [[-2.0]]), [[1, 1], [1, 1]]).rs_margin
+    0.0
     """
-    if isinstance(K, ct.TransferFunction):
-        K = ct.tf2ss(K)
-    if not isinstance(P, GeneralizedPlant):
-        nmeas = K.ninputs if nmeas is None else nmeas
-        ncont = K.noutputs if ncont is None else ncont
-    sys, nmeas, ncont, blk_default = _as_plant(P, nmeas, ncont)
-    if (K.ninputs, K.noutputs) != (nmeas, ncont):
-        raise BlockStructureError(
-            f"K must be {ncont}x{nmeas} (ncont x nmeas), found {K.noutputs}x{K.ninputs}"
-        )
-    blk = blk_default if blk is None else blk
+    if not isinstance(P, GeneralizedPlant) and (nmeas is None or ncont is None):
+        if isinstance(K, ct.StateSpace | ct.TransferFunction):  # default counts from K's size
+            nmeas = K.ninputs if nmeas is None else nmeas
+            ncont = K.noutputs if ncont is None else ncont
+        else:
+            as_system(K, "K", allow_array=True)  # type check with a clear message first
+            kd = np.asarray(K, dtype=float)
+            nmeas = kd.shape[1] if nmeas is None else nmeas
+            ncont = kd.shape[0] if ncont is None else ncont
+    pd = as_generalized_plant(P, nmeas, ncont)
+    sys, nmeas, ncont = pd.sys, pd.nmeas, pd.ncont
+    K, _ = as_controller(K, nmeas, ncont)
+    blk = pd.blk if blk is None else blk
     if blk is None:
         raise BlockStructureError("blk is required when P is a StateSpace")
-    bs = BlockStructure.from_matlab(blk)
+    bs = blk if isinstance(blk, BlockStructure) else BlockStructure.from_matlab(blk)
     if bs.nblocks < 2:
         raise BlockStructureError(
             "blk needs at least one uncertainty block and the performance block (last)"
         )
-    nz, nwi = sys.noutputs - nmeas, sys.ninputs - ncont
+    nz, nwi = pd.nz, pd.nw
     if bs.m_shape != (nz, nwi):
         raise BlockStructureError(
             f"blk {bs.to_matlab().tolist()} needs {bs.m_shape[0]} error outputs and "
             f"{bs.m_shape[1]} exogenous inputs, P has {nz} and {nwi}"
         )
-    omega = default_omega(sys, 200) if omega is None else np.asarray(omega, dtype=float)
-    rng = np.random.default_rng(0) if rng is None else rng
+    if omega is None:
+        omega = default_omega(sys, 200)
+    else:
+        omega = as_frequency_grid(omega, "omega")
+    if rng is None:
+        rng = np.random.default_rng(0)
+    elif not isinstance(rng, np.random.Generator):
+        raise RobustTypeError(
+            f"rng must be a numpy.random.Generator (numpy.random.default_rng(seed)), "
+            f"got {type(rng).__name__}"
+        )
 
     cl = lft(sys, K, nmeas, ncont)
     a_cl = ss_arrays(cl)[0]
@@ -223,7 +268,21 @@ def robust_report(
     k_np = int(np.argmax(npf.upper))
     k_rp = int(np.argmax(rp.upper))
     mu_grid = float(rs_up[k_rs])
-    ex = exact_rs_peak(sys, K, bs, nmeas, ncont) if stable else None
+    if not stable:
+        # an unstable nominal loop has no robustness margin: Delta = 0 already
+        # destabilises it, so mu_RS = mu_NP = mu_RP = inf and every margin is 0
+        return RobustReport(
+            stable=False, closed_loop_poles=poles, mu_rs=np.inf, mu_np=np.inf, mu_rp=np.inf,
+            omega_rs=np.nan, omega_np=np.nan, omega_rp=np.nan, rs_margin=0.0,
+            mu_rs_lower=np.inf, destabilizing_delta=np.zeros(unc.delta_shape), omega=omega,
+            rs_upper=rs_up, rs_lower=np.asarray(rs.lower, dtype=float),
+            np_curve=np.asarray(npf.upper, dtype=float),
+            rp_upper=np.asarray(rp.upper, dtype=float),
+            rp_lower=np.asarray(rp.lower, dtype=float), blk=bs.to_matlab(), mu_rs_grid=mu_grid,
+            mu_rs_exact=np.inf if ex_possible(bs) else np.nan, omega_rs_exact=np.nan,
+            rs_margin_exact=0.0 if ex_possible(bs) else np.nan,
+        )  # fmt: skip
+    ex = exact_rs_peak(sys, K, bs, nmeas, ncont)
     mu_ex, w_ex = (np.nan, np.nan) if ex is None else (max(ex[0], mu_grid), ex[1])
     # the reported peak is the best estimate: the grid-free one where it exists
     use_exact = np.isfinite(mu_ex) and mu_ex > mu_grid

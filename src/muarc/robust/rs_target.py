@@ -24,7 +24,6 @@ from muarc.robust.errors import RobustError
 from muarc.robust.genplant import GeneralizedPlant, ss_arrays
 from muarc.robust.mussv import mussv
 from muarc.robust.musyn import (
-    MusynInputError,
     MusynResult,
     _as_plant,
     closed_loop_response,
@@ -32,6 +31,7 @@ from muarc.robust.musyn import (
     freqresp_arrays,
     musyn,
 )
+from muarc.robust.plant_check import as_frequency_grid
 from muarc.robust.report import exact_rs_peak
 
 __all__ = ["RsTargetError", "RsTargetResult", "RsTrial", "musyn_rs_target"]
@@ -180,11 +180,10 @@ def musyn_rs_target(
     else:
         probe = plant
         builder = None
-    sys1, nmeas, ncont, blk_default = _as_plant(probe, nmeas, ncont)
-    blk = blk_default if blk is None else blk
-    if blk is None:
+    sys1, nmeas, ncont, blk_default = _as_plant(probe, nmeas, ncont, blk, stabilizable=True)
+    bs = blk_default
+    if bs is None:
         raise RsTargetError("blk is required when the plant is a StateSpace")
-    bs = BlockStructure.from_matlab(blk)
     if bs.nblocks < 2:
         raise RsTargetError("blk needs uncertainty block(s) and a performance block (last)")
 
@@ -193,9 +192,10 @@ def musyn_rs_target(
             return _scale_perf(sys1, bs, rho, nmeas)
         return _as_plant(builder(rho), nmeas, ncont)[0]
 
-    omega = default_omega(sys1, 200) if omega is None else np.asarray(omega, dtype=float)
-    if omega.ndim != 1 or omega.size < 2 or np.any(omega <= 0):
-        raise MusynInputError("omega must be a 1-D grid of >= 2 frequencies > 0 rad/s")
+    if omega is None:
+        omega = default_omega(sys1, 200)
+    else:
+        omega = as_frequency_grid(omega, "omega", min_size=2)
     coarse = np.geomspace(omega.min(), omega.max(), int(search_points))
     unc = BlockStructure(bs.blocks[:-1])
     nc_u, nr_u = unc.m_shape

@@ -1,0 +1,105 @@
+"""Certification of an H-infinity controller on the plant it is returned for.
+
+A gamma is only reported after the closed loop ``Fl(P, K)`` on the *original*
+plant (not balanced, not jw-shifted, not regularised) has been checked:
+internally stable (every eigenvalue of its A-matrix in Re < 0) and its H-inf
+norm, computed independently of the synthesis by SLICOT AB13DD
+(Bruinsma & Steinbuch 1990 two-step algorithm), at most ``gamma (1 + tol)``.
+Numpy in, numpy out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from muarc.robust.errors import PartitionError
+from muarc.robust.genplant import lft_lower_arrays
+
+__all__ = ["LoopCertificate", "certify_loop", "loop_is_stable", "loop_norm"]
+
+
+@dataclass(frozen=True)
+class LoopCertificate:
+    """Closed-loop facts of one controller on the original plant.
+
+    Attributes
+    ----------
+    stable : bool
+        Internally stable.
+    max_real_pole : float
+        Largest real part of the closed-loop poles (-inf without states).
+    achieved : float
+        H-inf norm of ``Fl(P, K)`` (inf if unstable or ill-posed).
+    peak_omega : float
+        Frequency of the peak (rad/s; inf for a peak at infinite frequency).
+    arrays : tuple of ndarray or None
+        ``(A, B, C, D)`` of the closed loop (None if ill-posed).
+    spread : float
+        ``|achieved - sigma_max(G(j peak_omega))| / achieved``: how well the
+        frequency response of this realisation can be evaluated (large for
+        badly conditioned loops, whose norm is then only known to about this).
+    """
+
+    stable: bool
+    max_real_pole: float
+    achieved: float
+    peak_omega: float
+    arrays: tuple | None
+    spread: float = 0.0
+
+    def within(self, gamma: float, rtol: float) -> bool:
+        """Stable and ``achieved <= gamma (1 + rtol)``."""
+        return bool(self.stable and self.achieved <= gamma * (1.0 + rtol))
+
+
+def _max_real(acl: np.ndarray) -> float:
+    if acl.size == 0:
+        return -np.inf
+    if not np.all(np.isfinite(acl)):
+        return np.inf
+    return float(np.max(np.linalg.eigvals(acl).real))
+
+
+def loop_is_stable(p_arrays, kk, ny: int, nu: int) -> tuple[bool, float]:
+    """``(stable, max Re pole)`` of ``Fl(P, K)`` (False for an ill-posed loop)."""
+    try:
+        acl = lft_lower_arrays(p_arrays, kk, ny, nu)[0]
+    except (PartitionError, np.linalg.LinAlgError):
+        return False, np.inf
+    mre = _max_real(acl)
+    return bool(mre < 0), mre
+
+
+def loop_norm(a, b, c, d) -> tuple[float, float]:
+    """H-inf norm and peak frequency of a stable continuous-time system (SLICOT AB13DD).
+
+    Falls back to :func:`muarc.robust.norms.hinfnorm_hamiltonian` if AB13DD
+    reports a failure.
+    """
+    from muarc.robust.norms import hinfnorm_arrays
+
+    return hinfnorm_arrays(a, b, c, d, stable=True)
+
+
+def certify_loop(p_arrays, kk, ny: int, nu: int) -> LoopCertificate:
+    """Stability and H-inf norm of ``Fl(P, K)`` with ``P`` the original plant."""
+    try:
+        cl = lft_lower_arrays(p_arrays, kk, ny, nu)
+    except (PartitionError, np.linalg.LinAlgError):
+        return LoopCertificate(False, np.inf, np.inf, np.nan, None)
+    mre = _max_real(cl[0])
+    if not mre < 0:
+        return LoopCertificate(False, mre, np.inf, np.nan, cl)
+    if not all(np.all(np.isfinite(m)) for m in cl):
+        return LoopCertificate(False, mre, np.inf, np.nan, cl)
+    nrm, w = loop_norm(*cl)
+    from muarc.robust.norms import sigma_max
+
+    try:
+        at_peak = sigma_max(*cl, w) if np.isfinite(w) else float(np.linalg.norm(cl[3], 2))
+        spread = abs(nrm - at_peak) / nrm if nrm > 0 else 0.0
+    except np.linalg.LinAlgError:
+        spread = np.inf
+    return LoopCertificate(True, mre, float(nrm), float(w), cl, float(spread))

@@ -1,0 +1,270 @@
+"""Fixed-gamma H-infinity kernels (numpy in, numpy out).
+
+Two-Riccati existence test and central controller of Glover & Doyle (1988) /
+Doyle, Glover, Khargonekar & Francis (1989) in the general-D11 form of Zhou,
+Doyle & Glover, *Robust and Optimal Control* (1996), Thm. 17.1 / sec. 17.2,
+after scaling D12 -> [0; I] and D21 -> [0 I] with orthogonal transformations
+of w, z and invertible ones of u, y (undone on K); SLICOT SB10FD as the
+alternative fixed-gamma solver.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from muarc.robust.errors import HinfAssumptionError
+from muarc.robust.genplant import lft_lower_arrays
+from muarc.robust.hinf_prep import balance_states, jw_rank_drop, shift_jw_poles
+from muarc.robust.riccati import ric_stable
+
+__all__ = [
+    "HinfProblem",
+    "prepare_problem",
+    "regularity_defects",
+    "riccati_controller",
+    "riccati_test",
+    "slycot_solve",
+]
+
+_RANK_TOL = 1e-10
+
+
+@dataclass
+class HinfProblem:
+    """A regular H-inf problem in normalised coordinates (D12 = [0; I], D21 = [0 I])."""
+
+    a: np.ndarray
+    b1: np.ndarray
+    b2: np.ndarray
+    c1: np.ndarray
+    c2: np.ndarray
+    d11: np.ndarray
+    nw: int
+    nz: int
+    nu: int
+    ny: int
+    ru: np.ndarray  # u = ru @ u~
+    ry: np.ndarray  # y~ = ry @ y
+    d22: np.ndarray
+    parrott: float
+    raw: tuple  # balanced + shifted plant (A, B, C, D) in original channel coordinates
+    shift: float
+    shifted: tuple
+
+
+def _normalisers(d, nw, nz, nu, ny):
+    """SVD-based D12 / D21 normalisation, or the rank defects found."""
+    d12, d21 = d[:nz, nw:], d[nz:, :nw]
+    defects = []
+    u12, s12, vt12 = np.linalg.svd(d12)
+    if nz < nu or s12.size < nu or s12.min() <= _RANK_TOL * max(s12.max(), 1e-300):
+        defects.append(
+            HinfAssumptionError(
+                f"D12 ({nz}x{nu}) must have full column rank {nu}; singular values {s12}",
+                assumption="rank_D12",
+            )
+        )
+    u21, s21, vt21 = np.linalg.svd(d21)
+    if nw < ny or s21.size < ny or s21.min() <= _RANK_TOL * max(s21.max(), 1e-300):
+        defects.append(
+            HinfAssumptionError(
+                f"D21 ({ny}x{nw}) must have full row rank {ny}; singular values {s21}",
+                assumption="rank_D21",
+            )
+        )
+    if defects:
+        return None, defects
+    tz = np.hstack([u12[:, nu:], u12[:, :nu]])
+    ru = vt12.T / s12[None, :]
+    v21 = vt21.T
+    tw = np.hstack([v21[:, ny:], v21[:, :ny]])
+    ry = (u21 / s21[None, :]).T
+    return (tz, ru, tw, ry), []
+
+
+def _normalise(a, b, c, d, ny, nu):
+    nw, nz = b.shape[1] - nu, c.shape[0] - ny
+    tr, defects = _normalisers(d, nw, nz, nu, ny)
+    if defects:
+        return None, defects
+    tz, ru, tw, ry = tr
+    b1, b2 = b[:, :nw] @ tw, b[:, nw:] @ ru
+    c1, c2 = tz.T @ c[:nz], ry @ c[nz:]
+    d11 = tz.T @ d[:nz, :nw] @ tw
+    return (b1, b2, c1, c2, d11, ru, ry), []
+
+
+def _jw_zero_defects(a, b1, b2, c1, c2, nw, nz, nu, ny):
+    """Imaginary-axis zeros of P12 / P21 of a normalised plant (ZDG sec. 17.1, A3/A4)."""
+    defects = []
+    lam = jw_rank_drop(a - b2 @ c1[nz - nu :], c1[: nz - nu], "left")
+    if lam is not None:
+        defects.append(
+            HinfAssumptionError(
+                "P12 must have no imaginary-axis zeros ([A - jwI, B2; C1, D12] full column "
+                f"rank); rank drops at w = {abs(lam.imag):.6g} rad/s",
+                assumption="jw_zero_P12",
+                frequency=abs(lam.imag),
+            )
+        )
+    lam = jw_rank_drop(a - b1[:, nw - ny :] @ c2, b1[:, : nw - ny], "right")
+    if lam is not None:
+        defects.append(
+            HinfAssumptionError(
+                "P21 must have no imaginary-axis zeros ([A - jwI, B1; C2, D21] full row rank);"
+                f" rank drops at w = {abs(lam.imag):.6g} rad/s",
+                assumption="jw_zero_P21",
+                frequency=abs(lam.imag),
+            )
+        )
+    return defects
+
+
+def regularity_defects(a, b, c, d, ny, nu, balance=True) -> list[HinfAssumptionError]:
+    """Every violated regularity assumption (rank D12, rank D21, jw zeros of P12 / P21)."""
+    if balance:
+        a, b, c = balance_states(a, b, c)
+    nw, nz = b.shape[1] - nu, c.shape[0] - ny
+    parts, defects = _normalise(a, b, c, d, ny, nu)
+    if defects:
+        return defects
+    b1, b2, c1, c2 = parts[:4]
+    return _jw_zero_defects(a, b1, b2, c1, c2, nw, nz, nu, ny)
+
+
+def prepare_problem(arrays, ny, nu, shift, balance, check_jw=True) -> HinfProblem:
+    """Balanced, jw-shifted, normalised problem; raises the first regularity defect.
+
+    ``check_jw=False`` skips the (tolerance-based) imaginary-axis-zero tests, for
+    an attempt on a nearly singular problem.
+    """
+    a, b, c, d = arrays
+    nw, nz = b.shape[1] - nu, c.shape[0] - ny
+    if balance:
+        a, b, c = balance_states(a, b, c)
+    parts, defects = _normalise(a, b, c, d, ny, nu)
+    if not defects and check_jw:
+        # jw zeros of P12 / P21 are a property of the plant: test the unshifted A (on the
+        # shifted A an integrator moved to -eps with eps tiny would look like a jw zero)
+        defects = _jw_zero_defects(a, *parts[:4], nw, nz, nu, ny)
+    if defects:
+        raise defects[0]
+    b1, b2, c1, c2, d11, ru, ry = parts
+    a_s, eps, shifted = shift_jw_poles(a, shift)
+    p1 = d11[: nz - nu, :]  # [D1111 D1112]
+    p2 = d11[:, : nw - ny]  # [D1111; D1121]
+    parrott = max(
+        np.linalg.norm(p1, 2) if p1.size else 0.0, np.linalg.norm(p2, 2) if p2.size else 0.0
+    )
+    raw = (a_s, b, c, d)
+    return HinfProblem(
+        a_s, b1, b2, c1, c2, d11, nw, nz, nu, ny, ru, ry, d[nz:, nw:].copy(), float(parrott),
+        raw, eps, shifted,
+    )  # fmt: skip
+
+
+def riccati_test(pr: HinfProblem, g: float):
+    """Glover-Doyle existence test at gamma = g; returns (ok, reason, data)."""
+    if g <= pr.parrott * (1.0 + 1e-12):
+        return False, "gamma <= Parrott bound of D11", None
+    a, b1, b2, c1, c2, d11 = pr.a, pr.b1, pr.b2, pr.c1, pr.c2, pr.d11
+    nw, nz, nu, ny, n = pr.nw, pr.nz, pr.nu, pr.ny, pr.a.shape[0]
+    b = np.hstack([b1, b2])
+    c = np.vstack([c1, c2])
+    d12 = np.vstack([np.zeros((nz - nu, nu)), np.eye(nu)])
+    d21 = np.hstack([np.zeros((ny, nw - ny)), np.eye(ny)])
+    d1_ = np.hstack([d11, d12])
+    d_1 = np.vstack([d11, d21])
+    g2 = g * g
+    r = d1_.T @ d1_
+    r[:nw, :nw] -= g2 * np.eye(nw)
+    rt = d_1 @ d_1.T
+    rt[:nz, :nz] -= g2 * np.eye(nz)
+    # ZDG sec. 17.2: H_inf and J_inf Hamiltonians with D11 != 0
+    rin_1 = np.linalg.solve(r, np.hstack([d1_.T @ c1, b.T]))
+    h = np.block([[a, np.zeros((n, n))], [-c1.T @ c1, -a.T]]) - np.vstack([b, -c1.T @ d1_]) @ rin_1
+    rtin_1 = np.linalg.solve(rt, np.hstack([d_1 @ b1.T, c]))
+    j = np.block([[a.T, np.zeros((n, n))], [-b1 @ b1.T, -a]]) - np.vstack([c.T, -b1 @ d_1.T]) @ (
+        rtin_1
+    )
+    out = {}
+    for name, ham in (("X", h), ("Y", j)):
+        rr = ric_stable(ham)
+        if not rr.ok:
+            return False, f"{name}-Riccati: " + rr.reason, None
+        if not rr.psd:
+            return False, f"{name} not positive semidefinite (margin {rr.psd_margin:.3g})", None
+        out[name] = rr.X
+    x, y = out["X"], out["Y"]
+    rho = float(np.max(np.abs(np.linalg.eigvals(x @ y)))) if n else 0.0
+    if rho >= g2 * (1.0 - 1e-9):
+        return False, f"rho(XY) = {rho:.6g} >= gamma^2 = {g2:.6g}", None
+    return True, "", {"x": x, "y": y, "r": r, "rt": rt, "d1_": d1_, "d_1": d_1, "rho": rho}
+
+
+def riccati_controller(pr: HinfProblem, g: float, dat) -> tuple:
+    """Central controller (ZDG Thm. 17.1 with Q = 0), original u/y coordinates."""
+    a, b1, b2, c1, c2, d11 = pr.a, pr.b1, pr.b2, pr.c1, pr.c2, pr.d11
+    nw, nz, nu, ny, n = pr.nw, pr.nz, pr.nu, pr.ny, pr.a.shape[0]
+    x, y = dat["x"], dat["y"]
+    b = np.hstack([b1, b2])
+    c = np.vstack([c1, c2])
+    f = -np.linalg.solve(dat["r"], dat["d1_"].T @ c1 + b.T @ x)
+    lt = -np.linalg.solve(dat["rt"].T, (b1 @ dat["d_1"].T + y @ c.T).T)  # L^T
+    l_ = lt.T
+    f12, f2 = f[nw - ny : nw], f[nw:]
+    l12, l2 = l_[:, nz - nu : nz], l_[:, nz:]
+    d1111 = d11[: nz - nu, : nw - ny]
+    d1112 = d11[: nz - nu, nw - ny :]
+    d1121 = d11[nz - nu :, : nw - ny]
+    d1122 = d11[nz - nu :, nw - ny :]
+    g2 = g * g
+    if d1111.size:
+        dh11 = (
+            -d1121 @ d1111.T @ np.linalg.solve(g2 * np.eye(nz - nu) - d1111 @ d1111.T, d1112)
+            - d1122
+        )
+    else:
+        dh11 = -d1122
+    zm = np.eye(n) - (y @ x) / g2
+    zb = np.linalg.solve(zm, np.hstack([l2, b2 + l12]))
+    zl2, zb2 = zb[:, :ny], zb[:, ny:]
+    bh1 = -zl2 + zb2 @ dh11
+    ch1 = f2 - dh11 @ (c2 + f12)
+    ah = a + b @ f - bh1 @ (c2 + f12)
+    # undo the u/y scaling: u = ru u~, y~ = ry y
+    ak, bk, ck, dk = ah, bh1 @ pr.ry, pr.ru @ ch1, pr.ru @ dh11 @ pr.ry
+    return undo_d22(ak, bk, ck, dk, pr.d22)
+
+
+def undo_d22(ak, bk, ck, dk, d22):
+    """K = K~ (I + D22 K~)^{-1}: controller for the plant with its D22 restored."""
+    if not np.any(d22):
+        return ak, bk, ck, dk
+    m = np.linalg.inv(np.eye(dk.shape[0]) + dk @ d22)
+    return ak - bk @ d22 @ m @ ck, bk - bk @ d22 @ m @ dk, m @ ck, m @ dk
+
+
+def slycot_solve(pr: HinfProblem, g: float):
+    """SLICOT SB10FD controller at gamma = g on the balanced, shifted plant.
+
+    Returns ``(ok, reason, (ak, bk, ck, dk))``; ``ok`` needs the SB10FD
+    controller to stabilise the plant it was computed for.
+    """
+    from slycot import sb10fd
+
+    a, b, c, d = pr.raw
+    n, m, p = a.shape[0], b.shape[1], c.shape[0]
+    try:
+        ak, bk, ck, dk, _ = sb10fd(n, m, p, pr.nu, pr.ny, g, a, b, c, d)
+    except Exception as exc:  # slycot raises SlycotArithmeticError / SlycotParameterError
+        return False, f"SB10FD: {str(exc).strip().splitlines()[-1][:120]}", None
+    kk = (ak, bk, ck, dk)
+    if not all(np.all(np.isfinite(m_)) for m_ in kk):
+        return False, "SB10FD returned a non-finite controller", None
+    acl = lft_lower_arrays(pr.raw, kk, pr.ny, pr.nu)[0]
+    if acl.size and np.max(np.linalg.eigvals(acl).real) >= 0:
+        return False, "SB10FD controller does not stabilise", None
+    return True, "", kk

@@ -1,0 +1,287 @@
+"""Candidate answers of :func:`muarc.robust.hinfsyn.hinfsyn`: each route, certified.
+
+- regular problems: gamma search with the own two-Riccati test (fast path) or
+  SLICOT SB10FD, a jw-shift fallback and one SLICOT cross-check at the
+  infeasible end of the bracket (:func:`regular_solve`);
+- singular problems: epsilon-regularisation with continuation
+  (:func:`regularized_solve`);
+- the LMI route (:func:`lmi_solve`, optional :mod:`muarc.robust.hinf_lmi`).
+
+Every candidate carries the certificate of its loop on the original plant
+(:class:`muarc.robust.hinf_certify.LoopCertificate`); numpy in, numpy out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from muarc.robust.errors import HinfAssumptionError, HinfInfeasibleError, HinfNumericalError
+from muarc.robust.hinf_certify import LoopCertificate, certify_loop
+from muarc.robust.hinf_regularize import EPS_SCHEDULE, augment, freq_scale, plan_regularization
+from muarc.robust.hinf_riccati import (
+    HinfProblem,
+    prepare_problem,
+    riccati_controller,
+    riccati_test,
+    slycot_solve,
+)
+from muarc.robust.hinf_search import SearchOutcome, gamma_search
+
+__all__ = [
+    "NUMERIC_ERRORS",
+    "Candidate",
+    "lmi_solve",
+    "regular_solve",
+    "regularized_solve",
+    "solver",
+]
+
+NUMERIC_ERRORS = (HinfInfeasibleError, HinfNumericalError, np.linalg.LinAlgError, ArithmeticError)
+_NUMERIC = NUMERIC_ERRORS
+
+
+@dataclass
+class Candidate:
+    """One certified candidate answer."""
+
+    level: float
+    kk: tuple
+    cert: LoopCertificate
+    lo: float
+    solver: str
+    status: str
+    shift: float = 0.0
+    shifted: tuple = ()
+    parrott: float = 0.0
+    info: dict = field(default_factory=dict)
+    floor: float = 0.0
+
+
+# ---------------------------------------------------------------------------
+# fixed-gamma solvers
+# ---------------------------------------------------------------------------
+def solver(pr: HinfProblem, method: str):
+    def ric(g):
+        ok, why, dat = riccati_test(pr, g)
+        if not ok:
+            return False, why, None, None
+        try:
+            kk = riccati_controller(pr, g, dat)
+        except np.linalg.LinAlgError as exc:
+            return False, f"controller formula: {exc}", None, None
+        return True, "", kk, {"rho_xy": dat["rho"]}
+
+    def sly(g):
+        ok, why, kk = slycot_solve(pr, g)
+        return ok, why, kk, {}
+
+    def both(g):
+        out = ric(g)
+        return out if out[0] else sly(g)
+
+    return {"riccati": ric, "slycot": sly, "both": both}[method]
+
+
+# ---------------------------------------------------------------------------
+# regular problems
+# ---------------------------------------------------------------------------
+def _cand_from(out: SearchOutcome, pr: HinfProblem, gamma_tol: float) -> Candidate:
+    status = "optimal" if out.good(gamma_tol) else "suboptimal"
+    return Candidate(out.level, out.kk, out.cert, out.lo, out.solver, status, pr.shift, pr.shifted,
+                 pr.parrott, dict(out.info))  # fmt: skip
+
+
+def _search(pr, method, orig, ny, nu, gamma_tol, gmin, gmax, history, notes, walk=10.0,
+            max_up=1e12):  # fmt: skip
+    lo = max(pr.parrott, gmin or 0.0)
+    nw, nz = orig[1].shape[1] - nu, orig[2].shape[0] - ny
+    s11 = freq_scale(orig[0], orig[1][:, :nw], orig[2][:nz], orig[3][:nz, :nw])
+    out = gamma_search(
+        solver(pr, method), orig, ny, nu, name=method, lo=lo, gamma_max=gmax,
+        gamma_tol=gamma_tol, verify_norm=method != "riccati", history=history,
+        floor=1e-9 * s11, walk=walk, max_up=max_up,
+    )  # fmt: skip
+    notes.extend(out.notes)
+    c = _cand_from(out, pr, gamma_tol)
+    c.floor = 1e-9 * s11
+    return c
+
+
+def _attempt(pr, method, orig, ny, nu, gamma_tol, gmin, gmax, history, notes, walk, max_up):
+    """Search with ``method``; a failed riccati search is retried with SLICOT SB10FD."""
+    try:
+        return _search(pr, method, orig, ny, nu, gamma_tol, gmin, gmax, history, notes, walk,
+                       max_up)  # fmt: skip
+    except _NUMERIC as exc:
+        if method != "riccati":
+            raise
+        notes.append(f"riccati search failed ({exc}); SLICOT SB10FD search instead")
+        try:
+            return _search(pr, "slycot", orig, ny, nu, gamma_tol, gmin, gmax, history, notes,
+                           walk, max_up)  # fmt: skip
+        except _NUMERIC:
+            raise exc from None
+
+
+def regular_solve(syn, orig, ny, nu, method, shift, balance, gamma_tol, gmin, gmax, history,
+                  notes, walk=10.0, check_jw=True) -> Candidate:  # fmt: skip
+    """Best certified candidate for a regular problem (synthesis on ``syn``).
+
+    ``check_jw=False``: the imaginary-axis-zero tests are skipped (an attempt on
+    a nearly singular problem; the search then gives up at 1e8 x its start).
+    """
+    pr = prepare_problem(syn, ny, nu, shift, balance, check_jw)
+    max_up = 1e12 if check_jw else 1e8
+    args = (orig, ny, nu, gamma_tol, gmin, gmax, history, notes, walk, max_up)
+    cands: list[Candidate] = []
+    first_error = None
+    try:
+        cands.append(_attempt(pr, method, *args))
+    except _NUMERIC as exc:
+        first_error = exc
+    if pr.shift > 0 and not (cands and cands[0].status == "optimal"):
+        c0 = cands[0] if cands else None
+        notes.append(
+            "loop of the jw-shifted design on the original plant "
+            + (f"reaches {c0.cert.achieved:.6g} > gamma {c0.level:.6g}" if c0 else "failed")
+            + "; solved again without the shift"
+        )
+        try:
+            pr0 = prepare_problem(syn, ny, nu, 0.0, balance, check_jw)
+            cands.append(_attempt(pr0, method, *args))
+        except _NUMERIC:
+            pass
+    if not cands:
+        raise first_error
+    best = min(cands, key=lambda c: c.level)
+    return _cross_check(best, method, syn, orig, ny, nu, balance, gamma_tol, gmin, history, notes)
+
+
+def _cross_check(best, method, syn, orig, ny, nu, balance, gamma_tol, gmin, history,
+                 notes) -> Candidate:  # fmt: skip
+    """One more test at the infeasible end ``lo`` of the bracket, on the unshifted plant.
+
+    The other solver there (SLICOT SB10FD for the own test and vice versa;
+    both after a jw shift, which can cost more than ``gamma_tol``); if it
+    certifies a lower level, the search continues below with both solvers.
+    """
+    g = best.lo
+    if not (g > best.floor and g > best.parrott * (1 + 1e-9) and np.isfinite(best.level)):
+        return best
+    try:
+        pr = prepare_problem(syn, ny, nu, 0.0, balance, check_jw=False)
+    except HinfAssumptionError:
+        return best
+    other = "both" if best.shift > 0 else ("slycot" if method == "riccati" else "riccati")
+    ok, _, kk, _ = solver(pr, other)(g)
+    if not ok:
+        return best
+    cert = certify_loop(orig, kk, ny, nu)
+    if not (cert.stable and max(g, cert.achieved) < best.level * (1 - 0.5 * gamma_tol)):
+        return best
+    what = "the jw-shifted design" if best.shift > 0 else method
+    notes.append(
+        f"{what} rejected gamma = {g:.6g} but the unshifted plant's test certifies it (loop "
+        f"{cert.achieved:.6g}); searched below with both solvers"
+    )
+    try:
+        c2 = _search(pr, "both", orig, ny, nu, gamma_tol, gmin, g, history, notes)
+    except _NUMERIC:
+        c2 = Candidate(max(g, cert.achieved), kk, cert, 0.0, "slycot", "suboptimal", 0.0, (),
+                   pr.parrott)  # fmt: skip
+    if c2.level < best.level:
+        notes.append(f"kept that controller: level {c2.level:.6g} < {best.level:.6g}")
+        return c2
+    return best
+
+
+# ---------------------------------------------------------------------------
+# singular problems
+# ---------------------------------------------------------------------------
+def regularized_solve(orig, ny, nu, defects, method, shift, balance, gamma_tol, gmin, gmax,
+                       history, notes, diag) -> Candidate | None:  # fmt: skip
+    reg, bal = plan_regularization(orig, ny, nu, defects)
+    trail: list[tuple[float, float, float]] = []
+    best: Candidate | None = None
+    prev_level, hi = None, gmax
+    for rel in EPS_SCHEDULE:
+        aug = augment(bal, ny, nu, reg, rel)
+        # gamma decreases with eps: the previous level is a feasible start close above
+        walk = 10.0 if prev_level is None else 1.0 + max(50 * gamma_tol, 0.05)
+        try:
+            c = regular_solve(aug, orig, ny, nu, method, shift, balance, gamma_tol, gmin, hi,
+                               history, notes, walk)  # fmt: skip
+        except HinfInfeasibleError:
+            if hi is None:
+                break
+            try:  # the previous level should stay feasible as eps decreases; search afresh
+                c = regular_solve(aug, orig, ny, nu, method, shift, balance, gamma_tol, gmin,
+                                   None, history, notes)  # fmt: skip
+            except (*_NUMERIC, HinfAssumptionError):
+                break
+        except (*_NUMERIC, HinfAssumptionError):
+            break
+        if not c.cert.stable:
+            break
+        trail.append((rel, c.level, c.cert.achieved))
+        if best is None or c.level < best.level:
+            best = c
+        if prev_level is not None and prev_level - c.level <= gamma_tol * c.level:
+            break
+        prev_level, hi = c.level, c.level * (1 + 2 * gamma_tol)
+    diag["regularization"] = {
+        "defects": reg.defects,
+        "channels": reg.describe(),
+        "scales": {"s12": reg.s12, "s21": reg.s21, "sc": reg.sc, "sb": reg.sb},
+        "steps": tuple(trail),
+    }
+    if best is not None:
+        best.status = "regularized"
+        notes.append(
+            f"singular problem ({', '.join(reg.defects)}): regularised with {reg.describe()}; "
+            + "; ".join(f"eps {r:.0e}: gamma {g:.6g}" for r, g, _ in trail)
+        )
+    return best
+
+
+# ---------------------------------------------------------------------------
+# LMI route
+# ---------------------------------------------------------------------------
+def lmi_solve(orig, ny, nu, gmax, options, notes, strict: bool) -> Candidate | None:
+    try:
+        from muarc.robust.hinf_lmi import hinf_lmi_synthesis
+    except ImportError as exc:
+        if strict:
+            raise ImportError(
+                f"method='lmi' needs muarc.robust.hinf_lmi and cvxpy (pip install "
+                f"'muarc[lmi]'): {exc}"
+            ) from exc
+        notes.append(f"LMI fallback unavailable: {exc}")
+        return None
+    try:
+        sol = hinf_lmi_synthesis(*orig, ny, nu, gamma_max=gmax, **dict(options or {}))
+    except ImportError:
+        if strict:
+            raise
+        notes.append("LMI fallback unavailable: cvxpy is not installed")
+        return None
+    kk = tuple(np.atleast_2d(np.asarray(m, dtype=float)) for m in (sol.ak, sol.bk, sol.ck, sol.dk))
+    nk = kk[0].shape[0] if kk[0].size else 0
+    kk = (kk[0].reshape(nk, nk), kk[1].reshape(nk, ny), kk[2].reshape(nu, nk),
+          kk[3].reshape(nu, ny))  # fmt: skip
+    cert = certify_loop(orig, kk, ny, nu)
+    notes.append(
+        f"LMI ({sol.solver}, {sol.status}, {sol.time_s:.3g} s): gamma {sol.gamma:.6g}, "
+        f"loop {cert.achieved:.6g}"
+    )
+    if not cert.stable:
+        if strict:
+            raise HinfNumericalError(
+                f"the LMI controller (gamma {sol.gamma:.6g}, {sol.status}) does not stabilise "
+                f"P (max Re pole {cert.max_real_pole:.3g})"
+            )
+        return None
+    return Candidate(max(float(sol.gamma), cert.achieved), kk, cert, 0.0, "lmi", "lmi",
+                 info={"lmi_gamma": float(sol.gamma), "lmi_status": sol.status})  # fmt: skip
