@@ -210,3 +210,85 @@ def test_bad_inputs_raise_quickly(plant, args, kwargs, err, match):
     }[plant]()
     with pytest.raises(err, match=match):
         musyn(P, *args, **kwargs)
+
+
+# ---------------------------------------------------------------------------
+# issue #10 scope 4: musyn on problems it has not seen
+# ---------------------------------------------------------------------------
+def interconnect_rp_plant():
+    """SISO robust-performance problem built with control.interconnect: an integrating
+    plant G = 1/(s (s + 1)), input multiplicative uncertainty wI = 0.2 (s + 1)/(0.05 s + 1),
+    performance wP = (s/1.5 + 2)/(s + 0.02) on S; inputs [w_unc, d, u], outputs
+    [z_unc, z_perf, y], y = -(G (u + w_unc) + d).  main stopped here after 1 iteration
+    with status "kstep_failed" at mu = 3.009 (the D-scaled plant's jw-zero test and
+    the Riccati tolerances failed)."""
+    s = ct.tf("s")
+    G = ct.ss(1 / (s * (s + 1)))
+    wI = ct.ss(0.2 * (s + 1) / (0.05 * s + 1))
+    wP = ct.ss((s / 1.5 + 2) / (s + 0.02))
+    G.input_labels, G.output_labels = ["v"], ["yg"]
+    wI.input_labels, wI.output_labels = ["u"], ["zi"]
+    wP.input_labels, wP.output_labels = ["e"], ["zp"]
+    P = ct.interconnect(
+        [G, wI, wP, ct.summing_junction(["u", "wi"], "v"), ct.summing_junction(["yg", "d"], "e"),
+         ct.summing_junction(["-e"], "y")],
+        inplist=["wi", "d", "u"], outlist=["zi", "zp", "y"],
+    )  # fmt: skip
+    return ct.ss(P.A, P.B, P.C, P.D)
+
+
+def test_interconnect_rp_problem_dk_improves():
+    res = musyn(interconnect_rp_plant(), 1, 1, BLK, OMEGA, max_iter=6)
+    assert res.status != "kstep_failed"
+    h = res.history
+    assert len(h) >= 3
+    assert res.mu_peak < 1.6  # main: 3.009
+    # the corrected K-step never does worse on the grid than the previous controller
+    # with the new D: mu_k <= fitted-D peak of iteration k-1
+    for prev, cur in zip(h[:-1], h[1:], strict=False):
+        assert cur.mu_peak <= prev.fit_peak * (1 + 1e-6)
+    assert res.mu_peak == min(x.mu_peak for x in h)
+
+
+def test_distillation_optimal_d_scale_gives_published_mu():
+    # Skogestad & Postlethwaite (2005), sec. 8.12.4, companion file Sec8_124.m (2008):
+    # the optimal D-scale of Lundstrom, D(s) = 2 (0.001 s + 1)(s + 0.25)(s + 0.054) /
+    # (((s + 0.67)^2 + 0.56^2)(s + 0.013)) on both uncertainty channels, and one
+    # H-inf K-step give mu = 0.9740 (printed) on the 61-point grid
+    from muarc.robust.hinfsyn import hinfsyn
+    from muarc.robust.mussv import mussv
+    from muarc.robust.musyn import closed_loop_response, freqresp_arrays
+
+    P = distillation_plant()
+    s = ct.tf("s")
+    d = 2 * (0.001 * s + 1) * (s + 0.25) * (s + 0.054) / ((s + 0.67) ** 2 + 0.56**2) / (s + 0.013)
+    eye = ct.ss([], [], [], np.eye(2))
+    left = ct.append(ct.ss(d), ct.ss(d), eye, eye)
+    right = ct.append(ct.ss(1 / d), ct.ss(1 / d), eye, eye)
+    r = hinfsyn(ct.series(right, P, left), 2, 2)
+    M = closed_loop_response(
+        freqresp_arrays(P.A, P.B, P.C, P.D, OMEGA), freqresp_arrays(r.K.A, r.K.B, r.K.C, r.K.D, OMEGA),
+        2, 2,
+    )  # fmt: skip
+    mu = float(np.max(mussv(M, [[1, 1], [1, 1], [2, 2]], lower=False).upper))
+    assert mu == pytest.approx(0.9740, abs=5e-4)
+    assert mu < 1.0  # robust performance achieved
+
+
+def test_dk_kstep_fallback_to_lower_d_order(monkeypatch):
+    # a K-step that fails on any D-scaled plant with a D of order >= 1: D-K refits
+    # the D with lower orders (down to constant) instead of stopping
+    import importlib
+
+    M = importlib.import_module("muarc.robust.musyn")
+    real = M._hinf_candidates
+
+    def picky(p, ny, nu, gamma_tol, bound=None):
+        return [] if p.nstates > 4 else real(p, ny, nu, gamma_tol, bound)
+
+    monkeypatch.setattr(M, "_hinf_candidates", picky)
+    P, *_ = siso_rp_plant()
+    res = M.musyn(P, 1, 1, BLK, OMEGA, max_iter=3, d_order=2)
+    assert res.status != "kstep_failed"
+    assert "D refitted with order 0" in res.message
+    assert res.history[1].d_orders == (0, 0)

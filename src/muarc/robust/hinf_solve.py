@@ -87,10 +87,19 @@ def solver(pr: HinfProblem, method: str):
 # ---------------------------------------------------------------------------
 # regular problems
 # ---------------------------------------------------------------------------
-def _cand_from(out: SearchOutcome, pr: HinfProblem, gamma_tol: float) -> Candidate:
+def _cand_from(out: SearchOutcome, pr: HinfProblem, gamma_tol: float, notes) -> Candidate:
     status = "optimal" if out.good(gamma_tol) else "suboptimal"
-    return Candidate(out.level, out.kk, out.cert, out.lo, out.solver, status, pr.shift, pr.shifted,
-                 pr.parrott, dict(out.info))  # fmt: skip
+    level = out.level
+    if out.cert.stable and out.cert.achieved < out.lo * (1 - gamma_tol):
+        # the returned loop itself reaches a level the fixed-gamma tests rejected: those
+        # verdicts were false; the loop's own norm is the certified level
+        notes.append(
+            f"{out.solver}: the tests rejected gamma = {out.lo:.6g} but the loop at "
+            f"{out.hi:.6g} reaches {out.cert.achieved:.6g}; gamma set to that norm"
+        )
+        level, status = out.cert.achieved, "suboptimal"
+    return Candidate(level, out.kk, out.cert, out.lo, out.solver, status, pr.shift, pr.shifted,
+                     pr.parrott, dict(out.info))  # fmt: skip
 
 
 def _search(pr, method, orig, ny, nu, gamma_tol, gmin, gmax, history, notes, walk=10.0,
@@ -104,7 +113,7 @@ def _search(pr, method, orig, ny, nu, gamma_tol, gmin, gmax, history, notes, wal
         floor=1e-9 * s11, walk=walk, max_up=max_up,
     )  # fmt: skip
     notes.extend(out.notes)
-    c = _cand_from(out, pr, gamma_tol)
+    c = _cand_from(out, pr, gamma_tol, notes)
     c.floor = 1e-9 * s11
     return c
 
@@ -129,30 +138,37 @@ def regular_solve(syn, orig, ny, nu, method, shift, balance, gamma_tol, gmin, gm
                   notes, walk=10.0, check_jw=True) -> Candidate:  # fmt: skip
     """Best certified candidate for a regular problem (synthesis on ``syn``).
 
-    ``check_jw=False``: the imaginary-axis-zero tests are skipped (an attempt on
-    a nearly singular problem; the search then gives up at 1e8 x its start).
+    ``shift=None``: the unshifted plant first; the jw-shifted design (if A has
+    imaginary-axis poles) only when that search fails or its bracket does not
+    close, and the better certified of the two is kept.  A shifted design's
+    gamma is that of the shifted plant, which can be more than ``gamma_tol``
+    above the original's optimum.  ``check_jw=False``: the imaginary-axis-zero
+    tests are skipped (an attempt on a nearly singular problem; the search then
+    gives up at 1e8 x its start).
     """
-    pr = prepare_problem(syn, ny, nu, shift, balance, check_jw)
     max_up = 1e12 if check_jw else 1e8
     args = (orig, ny, nu, gamma_tol, gmin, gmax, history, notes, walk, max_up)
+    first = 0.0 if shift is None else shift
+    pr = prepare_problem(syn, ny, nu, first, balance, check_jw)
     cands: list[Candidate] = []
     first_error = None
     try:
         cands.append(_attempt(pr, method, *args))
     except _NUMERIC as exc:
         first_error = exc
-    if pr.shift > 0 and not (cands and cands[0].status == "optimal"):
-        c0 = cands[0] if cands else None
-        notes.append(
-            "loop of the jw-shifted design on the original plant "
-            + (f"reaches {c0.cert.achieved:.6g} > gamma {c0.level:.6g}" if c0 else "failed")
-            + "; solved again without the shift"
-        )
-        try:
-            pr0 = prepare_problem(syn, ny, nu, 0.0, balance, check_jw)
-            cands.append(_attempt(pr0, method, *args))
-        except _NUMERIC:
-            pass
+    if shift is None and not (cands and cands[0].status == "optimal"):
+        pr1 = prepare_problem(syn, ny, nu, None, balance, check_jw)
+        if pr1.shift > 0:
+            c0 = cands[0] if cands else None
+            notes.append(
+                "unshifted search "
+                + (f"did not close its bracket (level {c0.level:.6g})" if c0 else "failed")
+                + f"; jw-shifted design (eps = {pr1.shift:.3g}) tried"
+            )
+            try:
+                cands.append(_attempt(pr1, method, *args))
+            except _NUMERIC:
+                pass
     if not cands:
         raise first_error
     best = min(cands, key=lambda c: c.level)

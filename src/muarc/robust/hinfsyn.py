@@ -19,12 +19,15 @@ search continues with both solvers and the better certified controller wins
 
 Unit independence: the state coordinates are balanced (SLICOT TB01ID) and the
 D12/D21 normalisation fixes the scaling of u and y.  Imaginary-axis plant
-poles: by default (``shift=None``) eigenvalues of A on the imaginary axis to
-rounding accuracy (:func:`muarc.robust.hinf_prep.jw_axis_mask`) are moved to
-``Re = -eps``, ``eps = 1e-3 x`` the smallest nonzero |eigenvalue|, for the
-synthesis only; if the controller's loop on the original plant then exceeds
-the shifted plant's gamma, the problem is solved again without the shift and
-the better certified result is kept.
+poles (integrators, undamped pairs) need no special treatment when they are
+stabilisable and detectable; by default (``shift=None``) the plant is solved
+as it is, and only if that search fails or its bracket does not close is a
+jw-shifted design tried: eigenvalues of A on the imaginary axis to rounding
+accuracy (:func:`muarc.robust.hinf_prep.jw_axis_mask`) moved to ``Re = -eps``,
+``eps = 1e-3 x`` the smallest nonzero |eigenvalue|, for the synthesis only,
+its loop certified on the original plant; the better certified result is
+kept.  (A shifted design's gamma is the shifted plant's: on the issue's
+probes it exceeded the original's optimum by up to 0.4 %.)
 """
 
 from __future__ import annotations
@@ -178,7 +181,8 @@ def hinfsyn(
         Known infeasible lower / feasible upper bound (otherwise searched);
         ``0 < gamma_min < gamma_max``.
     shift : float or None
-        eps for imaginary-axis poles of A (None: automatic rule, 0: no shift).
+        eps for imaginary-axis poles of A (None: unshifted first, the automatic
+        shift as a fallback; 0: never shift; > 0: always this shift).
     method : {"riccati", "slycot", "lmi"}
         Fixed-gamma solver: own two-Riccati formulas, SLICOT SB10FD, or the LMI
         formulation (needs cvxpy, ``pip install 'muarc[lmi]'``).
@@ -228,22 +232,30 @@ def hinfsyn(
         defects = regularity_defects(*orig, ny, nu, balance)
         if defects and not regularize:
             raise defects[0]
-        cand = None
+        cand = attempt = None
         if defects and all(e.assumption.startswith("jw_zero") for e in defects):
             # the imaginary-axis-zero tests are tolerance based: a nearly singular
             # problem (e.g. a D-scale with a zero near s = 0) may still be solved
-            # directly; keep that answer if its loop certifies
+            # directly; keep that answer if its bracket closes
             try:
-                c = regular_solve(orig, orig, ny, nu, method, shift, balance, gamma_tol, gmin,
-                                   gmax, history, notes, check_jw=False)  # fmt: skip
-                if c.status == "optimal":
-                    cand = c
+                attempt = regular_solve(orig, orig, ny, nu, method, shift, balance, gamma_tol,
+                                        gmin, gmax, history, notes, check_jw=False)  # fmt: skip
+                if attempt.status == "optimal":
+                    cand = attempt
                     notes.append(f"nearly singular ({defects[0]}): solved without regularising")
             except (*NUMERIC_ERRORS, HinfAssumptionError):
                 pass
         if defects and cand is None:
             cand = regularized_solve(orig, ny, nu, defects, method, shift, balance, gamma_tol,
-                                      gmin, gmax, history, notes, diag)  # fmt: skip
+                                     gmin, gmax, history, notes, diag)  # fmt: skip
+            if attempt is not None and attempt.cert.stable and (
+                cand is None or attempt.level < cand.level
+            ):
+                notes.append(
+                    f"kept the direct attempt (level {attempt.level:.6g}) over the "
+                    "regularised design"
+                )
+                cand = attempt
             if cand is None:
                 cand = lmi_solve(orig, ny, nu, gmax, lmi_options, notes, strict=False)
             if cand is None:
@@ -351,11 +363,12 @@ def hinf_fixed_gamma(
     defects = regularity_defects(*orig, ny, nu, balance)
     if defects and not regularize:
         raise defects[0]
+    shifts = (0.0, None) if shift is None else (shift,)
     if defects:
         reg, bal = plan_regularization(orig, ny, nu, defects)
-        problems = [(augment(bal, ny, nu, reg, rel), shift) for rel in EPS_SCHEDULE]
+        problems = [(augment(bal, ny, nu, reg, rel), sh) for rel in EPS_SCHEDULE for sh in shifts]
     else:
-        problems = [(orig, shift)] + ([(orig, 0.0)] if shift is None or shift > 0 else [])
+        problems = [(orig, sh) for sh in shifts]
     reason = ""
     for syn, sh in problems:
         try:
@@ -363,6 +376,8 @@ def hinf_fixed_gamma(
         except HinfAssumptionError as exc:
             reason = str(exc)
             continue
+        if sh is None and pr.shift == 0.0:
+            continue  # no imaginary-axis poles: the unshifted problem was tried already
         for m in (method, "slycot") if method == "riccati" else (method,):
             ok, why, kk, _ = solver(pr, m)(gamma)
             if not ok:
@@ -375,6 +390,4 @@ def hinf_fixed_gamma(
                 f"{m} controller's loop on the original plant: stable={cert.stable}, "
                 f"norm {cert.achieved:.6g}"
             )
-        if pr.shift == 0.0 and not defects:
-            break
     raise HinfInfeasibleError(f"gamma = {gamma:.6g} infeasible: {reason}", gamma, reason)

@@ -1,0 +1,94 @@
+"""Property test of hinfsyn (issue #10): on random stabilisable, detectable plants of
+order 2-12 with 1-3 channels each (w, z, u, y; nz = nu and nw = ny included;
+imaginary-axis poles included) the returned loop is stable, its independently
+computed H-inf norm is at most gamma (1 + 1e-3), and SLICOT SB10FD cannot
+certify a loop at gamma / (1 + 1e-3) (gamma within 0.1 % of SLICOT's).
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+import scipy.linalg as sla
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from muarc.robust.hinfsyn import hinfsyn
+from muarc.robust.norms import sigma_max
+from tests.robust.test_hinf_certified import _slycot_floor
+
+N_EXAMPLES = 30
+
+
+def _plant(seed: int, jw: bool):
+    """Well-conditioned random plant: A = T diag(blocks) T^-1 with cond(T) <= ~10."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 13))
+    nw, nz, nu, ny = (int(rng.integers(1, 4)) for _ in range(4))
+    nz, nw = max(nz, nu), max(nw, ny)
+    if rng.random() < 0.35:
+        nz = nu
+    if rng.random() < 0.35:
+        nw = ny
+    blocks, m = [], 0
+    if jw:
+        kind = int(rng.integers(0, 3))
+        blocks.append(
+            [np.zeros((1, 1)), np.array([[0.0, 1.0], [0.0, 0.0]]),
+             np.array([[0.0, 2.0], [-2.0, 0.0]])][kind]
+        )  # fmt: skip
+        m = blocks[0].shape[0]
+    while m < n:
+        if n - m >= 2 and rng.random() < 0.5:
+            re, im = rng.uniform(-3.0, 1.0), rng.uniform(0.1, 5.0)
+            blocks.append(np.array([[re, im], [-im, re]]))
+            m += 2
+        else:
+            blocks.append(np.array([[rng.uniform(-3.0, 1.0)]]))
+            m += 1
+    q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    t = q * 10 ** rng.uniform(-0.5, 0.5, n)
+    a = np.linalg.solve(t, sla.block_diag(*blocks) @ t)
+    b = rng.standard_normal((n, nw + nu))
+    c = rng.standard_normal((nz + ny, n))
+    d = np.zeros((nz + ny, nw + nu))
+    d[:nz, nw:] = rng.standard_normal((nz, nu)) + 0.5 * np.eye(nz, nu)
+    d[nz:, :nw] = rng.standard_normal((ny, nw)) + 0.5 * np.eye(ny, nw)
+    if rng.random() < 0.5:
+        d[:nz, :nw] = 0.3 * rng.standard_normal((nz, nw))
+    return (a, b, c, d), ny, nu
+
+
+def loop_peak(cl, omegas) -> float:
+    """Largest evaluated sigma_max of ``cl`` near the given peak frequencies (a true
+    lower bound of its H-inf norm; AB13DD's value itself can be off on badly
+    conditioned loops, in either direction)."""
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (cl.A, cl.B, cl.C, cl.D))
+    vals = [float(np.linalg.norm(d, 2))]
+    for w0 in omegas:
+        if np.isfinite(w0) and w0 > 0:
+            ws = w0 * (1 + np.linspace(-0.02, 0.02, 201))
+            vals += [sigma_max(a, b, c, d, w) for w in ws]
+        elif np.isfinite(w0):
+            vals.append(sigma_max(a, b, c, d, 0.0))
+    return max(vals)
+
+
+@settings(
+    max_examples=N_EXAMPLES,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+@given(seed=st.integers(0, 2**32 - 1), jw=st.booleans())
+def test_certified_and_as_good_as_slycot(seed, jw):
+    arrays, ny, nu = _plant(seed, jw)
+    r = hinfsyn(ct.ss(*arrays), ny, nu)
+    cl = r.closed_loop
+    assert np.max(np.linalg.eigvals(cl.A).real) < 0
+    # independent norm: SLICOT AB13DD through python-control, read at its own peak
+    peak = loop_peak(cl, (ct.linfnorm(cl)[1], r.diagnostics["peak_omega"]))
+    assert peak <= r.gamma * (1 + 1e-3)
+    assert r.achieved <= r.gamma * (1 + 1e-9)
+    if not any("resolution floor" in n for n in r.notes):  # optimal gamma 0: any tiny level
+        assert _slycot_floor(arrays, ny, nu, r.gamma) == r.gamma

@@ -1,0 +1,175 @@
+"""Singular H-infinity problems (issue #10, scope 2): regularisation and the LMI route wiring."""
+
+from __future__ import annotations
+
+import sys
+import types
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+import pytest
+
+from muarc.robust.errors import HinfAssumptionError, HinfNumericalError
+from muarc.robust.hinfsyn import hinfsyn
+from tests.robust.test_hinfsyn import _jw_zero_p12, _jw_zero_p12_at_2, _jw_zero_p21
+
+
+def _check(r):
+    cl = r.closed_loop
+    assert np.max(np.linalg.eigvals(cl.A).real) < 0
+    assert ct.linfnorm(cl)[0] <= r.gamma * (1 + 1e-6)
+    assert r.achieved <= r.gamma
+
+
+def state_feedback_plant(a):
+    """x' = a x + w + u, z = [x; u], y = x: D21 = 0 (state feedback, singular)."""
+    return ct.ss([[a]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]], [[0, 0], [0, 1.0], [0, 0]])
+
+
+@pytest.mark.parametrize(
+    # scalar H-inf state-feedback Riccati 2aX + (g^-2 - 1) X^2 + 1 = 0 (Zhou, Doyle &
+    # Glover 1996, ch. 16): a PSD stabilising X exists iff g >= 1/sqrt(1 + a^2) for a < 0;
+    # for a > 0 the infimum is g = 1 (not attained: X -> inf)
+    ("a", "g_inf"),
+    [(-1.0, 1 / np.sqrt(2.0)), (-3.0, 1 / np.sqrt(10.0)), (1.0, 1.0)],
+)
+def test_state_feedback_infimum(a, g_inf):
+    r = hinfsyn(state_feedback_plant(a), 1, 1)
+    _check(r)
+    assert r.status == "regularized"
+    assert g_inf * (1 - 1e-6) <= r.gamma <= g_inf * (1 + 1e-3)
+    reg = r.diagnostics["regularization"]
+    assert reg["defects"] == ("rank_D21",)
+    assert "y += eps*w" in reg["channels"]
+    assert len(reg["steps"]) >= 2  # continuation in eps
+    assert any("singular problem (rank_D21)" in n for n in r.notes)
+
+
+def test_no_control_weight_mixed_sensitivity():
+    # augw(G, W1, None, W3): no control weight -> D12 = 0.  LMI optimum (Gahinet &
+    # Apkarian 1994 LMIs, CLARABEL, reported 'optimal_inaccurate') 0.53817; the
+    # regularised gamma is certified and at most 1 % above it
+    G0 = ct.tf([1], [1, 11, 10])
+    P = ct.augw(ct.ss(G0), ct.tf([0.5, 1], [1, 0.01]), None, ct.tf([1, 1], [0.01, 10]))
+    r = hinfsyn(P, 1, 1)
+    _check(r)
+    assert r.status == "regularized"
+    assert r.diagnostics["regularization"]["defects"] == ("rank_D12",)
+    assert r.gamma <= 0.53817 * 1.01
+
+
+@pytest.mark.parametrize(
+    # LMI optimum of each plant (same LMIs, 'optimal'): 1, 1, 2.12132 (= 3/sqrt(2))
+    ("make", "g_lmi"),
+    [(_jw_zero_p12, 1.0), (_jw_zero_p21, 1.0), (_jw_zero_p12_at_2, 3 / np.sqrt(2.0))],
+)
+def test_jw_zero_problems_solved(make, g_lmi):
+    r = hinfsyn(make(), 1, 1)
+    _check(r)
+    assert r.status == "regularized"
+    assert g_lmi * (1 - 1e-3) <= r.gamma <= g_lmi * 1.01
+
+
+def test_regularized_with_slycot():
+    r = hinfsyn(state_feedback_plant(-1.0), 1, 1, method="slycot")
+    _check(r)
+    assert r.gamma == pytest.approx(1 / np.sqrt(2.0), rel=2e-3)
+
+
+def test_impossible_problem_still_names_the_mode():
+    # unstabilisable: the +2 mode is reached by w only; no regularisation can help
+    P = ct.ss(np.diag([-1.0, 2.0]), [[1.0, 1.0], [1.0, 0.0]], [[1.0, 1.0], [0.0, 0.0], [1.0, 1.0]],
+              [[0, 0], [0, 1.0], [0, 0]])  # fmt: skip
+    with pytest.raises(HinfAssumptionError, match="mode 2 is uncontrollable from u"):
+        hinfsyn(P, 1, 1)
+
+
+# ---------------------------------------------------------------------------
+# LMI route: wiring and certification (the LMI kernel itself is
+# muarc.robust.hinf_lmi, tested with it; here a stand-in returns known controllers)
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Sol:
+    gamma: float
+    ak: np.ndarray
+    bk: np.ndarray
+    ck: np.ndarray
+    dk: np.ndarray
+    status: str = "optimal"
+    solver: str = "stand-in"
+    time_s: float = 0.0
+
+
+def _stand_in(monkeypatch, fn):
+    mod = types.ModuleType("muarc.robust.hinf_lmi")
+    mod.hinf_lmi_synthesis = fn
+    monkeypatch.setitem(sys.modules, "muarc.robust.hinf_lmi", mod)
+    return mod
+
+
+def _scalar_plant():
+    return ct.ss(
+        [[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]], [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]]
+    )
+
+
+def test_lmi_method_certifies_its_controller(monkeypatch):
+    P = _scalar_plant()
+    ref = hinfsyn(P, 1, 1, method="slycot")
+    K = ref.K
+    calls = {}
+
+    def fake(a, b, c, d, nmeas, ncont, *, solver=None, tol=1e-7, gamma_max=None):
+        calls.update(n=a.shape[0], nmeas=nmeas, ncont=ncont, solver=solver)
+        # report a gamma below what its controller reaches: the certified level is the loop's
+        return _Sol(0.9 * ref.achieved, K.A, K.B, K.C, K.D)
+
+    _stand_in(monkeypatch, fake)
+    r = hinfsyn(P, 1, 1, method="lmi", lmi_options={"solver": "CLARABEL"})
+    _check(r)
+    assert calls == {"n": 1, "nmeas": 1, "ncont": 1, "solver": "CLARABEL"}
+    assert r.status == "lmi" and r.method == "lmi"
+    assert r.gamma == pytest.approx(ref.achieved, rel=1e-9)  # max(LMI gamma, achieved)
+    assert r.diagnostics["lmi_gamma"] == pytest.approx(0.9 * ref.achieved)
+
+
+def test_lmi_method_unstable_controller_refused(monkeypatch):
+    _stand_in(monkeypatch, lambda *a, **k: _Sol(1.0, [[5.0]], [[1.0]], [[1.0]], [[0.0]]))
+    with pytest.raises(HinfNumericalError, match="does not stabilise"):
+        hinfsyn(_scalar_plant(), 1, 1, method="lmi")
+
+
+def test_lmi_method_without_the_module(monkeypatch):
+    monkeypatch.setitem(sys.modules, "muarc.robust.hinf_lmi", None)
+    with pytest.raises(ImportError, match="method='lmi' needs"):
+        hinfsyn(_scalar_plant(), 1, 1, method="lmi")
+
+
+def test_lmi_is_the_fallback_when_regularisation_fails(monkeypatch):
+    import importlib
+
+    H = importlib.import_module("muarc.robust.hinfsyn")
+    P = state_feedback_plant(-1.0)
+    # optimal static state feedback u = -B2' X x = -x (X = 1 at gamma = 1/sqrt(2)):
+    # x' = -2 x + w, z = [x; -x], ||T_zw|| = sqrt(2)/2
+    k = 1.0
+    _stand_in(
+        monkeypatch,
+        lambda *a, **kw: _Sol(1 / np.sqrt(2.0), np.zeros((0, 0)), np.zeros((0, 1)),
+                              np.zeros((1, 0)), np.array([[-k]])),
+    )  # fmt: skip
+    monkeypatch.setattr(H, "regularized_solve", lambda *a, **kw: None)
+    r = H.hinfsyn(P, 1, 1)
+    _check(r)
+    assert r.status == "lmi"
+    assert r.achieved == pytest.approx(1 / np.sqrt(2.0), rel=1e-6)
+
+
+def test_lmi_real_module_if_present():
+    # runs once muarc.robust.hinf_lmi (parallel work) is merged
+    pytest.importorskip("cvxpy")
+    pytest.importorskip("muarc.robust.hinf_lmi")
+    r = hinfsyn(state_feedback_plant(-1.0), 1, 1, method="lmi")
+    _check(r)
+    assert r.gamma == pytest.approx(1 / np.sqrt(2.0), rel=1e-2)
