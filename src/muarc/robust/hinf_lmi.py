@@ -1,0 +1,557 @@
+"""LMI H-infinity output-feedback synthesis (optional extra ``muarc[lmi]``, cvxpy).
+
+Reference method for the Riccati solver, and the route for *singular* problems
+(``D12`` without full column rank, ``D21`` without full row rank), which the
+two-Riccati formulas cannot treat.
+
+Step 1 -- optimal level.  Gahinet & Apkarian (1994), "A linear matrix
+inequality approach to H-infinity control", Int. J. Robust Nonlinear Control
+4:421-448, Thm. 4.3 (projection/elimination lemma, their Lemma 3.1): with
+``D22 = 0`` there is a controller of order ``n`` with ``||Fl(P, K)||_inf < g``
+iff symmetric ``R, S`` exist with::
+
+    [N12 0]' [A R + R A'  R C1'  B1 ] [N12 0]
+    [0   I]  [C1 R        -g I   D11] [0   I]  < 0,    N12 = basis of ker [B2' D12'],
+             [B1'         D11'   -g I]
+
+    [N21 0]' [A' S + S A  S B1   C1'] [N21 0]
+    [0   I]  [B1' S       -g I   D11'] [0   I]  < 0,   N21 = basis of ker [C2 D21],
+             [C1          D11    -g I]
+
+    [R I; I S] >= 0.
+
+All three are affine in ``(R, S, g)``, so ``g`` is minimised directly (one SDP).
+
+Step 2 -- a well-centred ``(R, S)``.  At ``g1 = g_opt (1 + backoff)`` the three
+LMIs are solved again, maximising their common margin ``t`` (``<= -t I`` and
+``[R I; I S] >= t I``) with ``R, S <= rho I``: a controller built from an
+(R, S) on the boundary of the feasible set would be marginal.
+
+Step 3 -- the controller.  GA94 sec. 4.2: factor ``I - R S = M N'`` (SVD,
+balanced factors), so that ``X_cl = [S N; N' *]`` solves
+``X_cl Pi1 = Pi2`` with ``Pi1 = [R I; M' 0]``, ``Pi2 = [I S; 0 N']``.  The
+bounded-real ("basic") LMI of the closed loop, multiplied by ``diag(Pi1, I, I)``
+from the right and its transpose from the left,
+
+    [ He(Pi2' Acl Pi1)  Pi2' Bcl   Pi1' Ccl' ]
+    [ *                 -g I       Dcl'      ]  < 0,     Pi1' X_cl Pi1 = [R I; I S],
+    [ *                 *          -g I      ]
+
+is affine in ``Omega = [AK BK; CK DK]`` (``Acl = A0 + B0 Omega C0``, ...; GA94
+eq. (4.3)-(4.6)) and never needs ``X_cl`` or ``M^{-1}``.  ``g`` is minimised over
+``Omega`` (a small SDP) with a norm bound on ``Omega``.
+
+Scaling (before step 1): states balanced (SLICOT TB01ID), time rescaled so that
+``||A|| ~ 1`` (``s = w0 s~``), controls/measurements normalised (columns of
+``[B2; D12]``, rows of ``[C2 D21]``), and ``w``/``z`` scaled by scalars (the
+norm scales by their product, undone on ``g``).  ``D22 != 0`` is removed by the
+loop transformation ``y~ = y - D22 u`` and restored on ``K``.  The returned
+controller is for the ORIGINAL plant, ``u = K y``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from muarc.errors import MuarcError, MuarcInputError
+from muarc.robust.errors import HinfInfeasibleError, HinfNumericalError
+
+__all__ = ["LmiHinfSolution", "LmiUnavailableError", "hinf_lmi_synthesis"]
+
+_BACKOFFS = (2e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0, 1e2, 1e3, 1e4, 1e5, 1e6)  # step 2 tries
+_GAMMA_FLOOR = 1e-6  # scaled data are O(1): a smaller optimum is treated as this
+_OMEGA_MAX = 1e8
+_RHO_FACTOR = 3.0  # R, S <= factor * (size of the step-1 solution) in step 2  # bound on ||Omega||_F in scaled coordinates (step 3)
+
+
+class LmiUnavailableError(MuarcError, ImportError):
+    """cvxpy (the ``muarc[lmi]`` extra) is not installed."""
+
+
+@dataclass(frozen=True)
+class LmiHinfSolution:
+    """Result of :func:`hinf_lmi_synthesis`.
+
+    Attributes
+    ----------
+    gamma : float
+        LMI optimum of step 1 (the level the LMI certifies; infimum over all
+        controllers of order ``n``, up to the solver tolerance).
+    ak, bk, ck, dk : numpy.ndarray
+        Controller ``u = K y`` for the original plant (``dk`` is ncont x nmeas).
+    status : str
+        Worst cvxpy status of the three solves (``"optimal"``,
+        ``"optimal_inaccurate"``).
+    solver : str
+        cvxpy solver used.
+    time_s : float
+        Wall time of the whole synthesis (s).
+    gamma_k : float
+        Bound certified by the step-3 LMI for the returned controller
+        (``>= gamma``, typically ``gamma (1 + 2e-4)``).
+    """
+
+    gamma: float
+    ak: np.ndarray
+    bk: np.ndarray
+    ck: np.ndarray
+    dk: np.ndarray
+    status: str
+    solver: str
+    time_s: float
+    gamma_k: float = float("nan")
+
+
+def _cvxpy():
+    try:
+        import cvxpy as cp
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise LmiUnavailableError(
+            'LMI H-infinity synthesis needs cvxpy: pip install "muarc[lmi]"'
+        ) from exc
+    return cp
+
+
+# ---------------------------------------------------------------------------
+# input checks and scaling
+# ---------------------------------------------------------------------------
+def _as_matrix(x, name):
+    try:
+        m = np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise MuarcInputError(f"{name} must be a real 2-D array, got {type(x).__name__}") from exc
+    if m.ndim != 2:
+        raise MuarcInputError(f"{name} must be a 2-D array, got shape {m.shape}")
+    if not np.all(np.isfinite(m)):
+        raise MuarcInputError(f"{name} must be finite, found nan/inf")
+    return m
+
+
+def _check(a, b, c, d, nmeas, ncont):
+    a, b, c, d = (_as_matrix(x, nm) for x, nm in zip((a, b, c, d), "abcd", strict=True))
+    n = a.shape[0]
+    if a.shape != (n, n) or n == 0:
+        raise MuarcInputError(f"a must be square with at least one state, got shape {a.shape}")
+    if b.shape[0] != n or c.shape[1] != n:
+        raise MuarcInputError(
+            f"b must have {n} rows and c {n} columns, got b {b.shape}, c {c.shape}"
+        )
+    if d.shape != (c.shape[0], b.shape[1]):
+        raise MuarcInputError(f"d must be {c.shape[0]}x{b.shape[1]}, got {d.shape}")
+    for name, v, tot in (("nmeas", nmeas, c.shape[0]), ("ncont", ncont, b.shape[1])):
+        if isinstance(v, bool) or not isinstance(v, int | np.integer):
+            raise MuarcInputError(f"{name} must be an int, got {v!r}")
+        if not 1 <= v < tot:
+            raise MuarcInputError(f"{name} must satisfy 1 <= {name} < {tot}, got {v}")
+    return a, b, c, d
+
+
+def _balance(a, b, c):
+    from slycot import tb01id
+
+    _, ab, bb, cb, _ = tb01id(
+        a.shape[0], b.shape[1], c.shape[0], 1e12, a.copy(), b.copy(), c.copy(), job="A"
+    )
+    return ab, bb, cb
+
+
+def _lqg_balance(a, b1, b2, c1, c2):
+    """LQG-balanced state coordinates (Jonckheere & Silverman 1983, IEEE TAC 28(10)).
+
+    The filter and control Riccati solutions of ``(A, [B1 B2], [C1; C2])`` with unit
+    weights are made equal and diagonal; the LMI variables R, S (inverses of the
+    H-infinity Riccati solutions up to gamma) are then far better conditioned than
+    in the plant's own coordinates.  Kept as is when a Riccati solve fails or the
+    transformation is ill-conditioned.
+    """
+    b = np.hstack([b1, b2])
+    c = np.vstack([c1, c2])
+    try:
+        pf = sla.solve_continuous_are(a.T, c.T, b @ b.T, np.eye(c.shape[0]))
+        qc = sla.solve_continuous_are(a, b, c.T @ c, np.eye(b.shape[1]))
+        lo = np.linalg.cholesky(0.5 * (pf + pf.T))
+        w, u = np.linalg.eigh(lo.T @ qc @ lo)
+    except (np.linalg.LinAlgError, ValueError):
+        return a, b1, b2, c1, c2
+    sig = np.sqrt(np.clip(w, 1e-16 * max(w.max(), 1e-300), None))
+    t = lo @ u / np.sqrt(np.sqrt(sig))[None, :]
+    if not np.all(np.isfinite(t)) or np.linalg.cond(t) > 1e10:
+        return a, b1, b2, c1, c2
+    ti = np.linalg.inv(t)
+    return ti @ a @ t, ti @ b1, ti @ b2, c1 @ t, c2 @ t
+
+
+def _recoordinate(p: _Scaled, r: np.ndarray) -> _Scaled | None:
+    """Plant in coordinates x = T x~ with T = U |L|^(1/4) (R = U L U'): eig(R~) ~ sqrt(eig R)."""
+    w, u = np.linalg.eigh(0.5 * (r + r.T))
+    w = np.abs(w)
+    if not w.min() > 0 or w.max() / w.min() < 1e4:
+        return None
+    t = u * np.sqrt(np.sqrt(w))[None, :]
+    ti = (u / np.sqrt(np.sqrt(w))[None, :]).T
+    return _Scaled(
+        ti @ p.a @ t,
+        ti @ p.b1,
+        ti @ p.b2,
+        p.c1 @ t,
+        p.c2 @ t,
+        p.d11,
+        p.d12,
+        p.d21,
+        p.w0,
+        p.su,
+        p.sy,
+        p.gscale,
+    )
+
+
+def _null(m, n_rows):
+    """Orthonormal basis (n_rows x k) of ker(m)."""
+    if m.size == 0:
+        return np.eye(n_rows)
+    return sla.null_space(m, rcond=1e-10 * max(1.0, np.linalg.norm(m, 2)))
+
+
+@dataclass
+class _Scaled:
+    a: np.ndarray
+    b1: np.ndarray
+    b2: np.ndarray
+    c1: np.ndarray
+    c2: np.ndarray
+    d11: np.ndarray
+    d12: np.ndarray
+    d21: np.ndarray
+    w0: float  # time scale, s = w0 s~
+    su: np.ndarray  # u = su u~
+    sy: np.ndarray  # y~ = sy y
+    gscale: float  # gamma~ = gscale gamma
+
+
+def _scale(a, b, c, d, nmeas, ncont) -> _Scaled:
+    nw, nz = b.shape[1] - ncont, c.shape[0] - nmeas
+    a, b, c = _balance(a, b, c)
+    # time scale: geometric mean of the extreme nonzero |eigenvalues| of A
+    lam = np.abs(np.linalg.eigvals(a))
+    lam = lam[lam > 1e-12 * max(1.0, float(np.linalg.norm(a, 1)))]
+    w0 = float(np.sqrt(lam.max() * lam.min())) if lam.size else 1.0
+    a, b = a / w0, b / w0
+    b1, b2, c1, c2 = b[:, :nw], b[:, nw:], c[:nz], c[nz:]
+    d11, d12, d21 = d[:nz, :nw], d[:nz, nw:], d[nz:, :nw]
+    cu = np.linalg.norm(np.vstack([b2, d12]), axis=0)
+    su = np.diag(1.0 / np.where(cu > 0, cu, 1.0))
+    ry = np.linalg.norm(np.hstack([c2, d21]), axis=1)
+    sy = np.diag(1.0 / np.where(ry > 0, ry, 1.0))
+    b2, d12 = b2 @ su, d12 @ su
+    c2, d21 = sy @ c2, sy @ d21
+    a, b1, b2, c1, c2 = _lqg_balance(a, b1, b2, c1, c2)
+    # scalar scalings of w and z (the norm scales by alpha*beta)
+    nb = np.linalg.norm(np.vstack([b1, d21]), 2)
+    nc = np.linalg.norm(np.hstack([c1, d12]), 2)
+    alpha = 1.0 / nb if nb > 0 else 1.0
+    beta = 1.0 / nc if nc > 0 else 1.0
+    b1, d21, d11 = b1 * alpha, d21 * alpha, d11 * alpha * beta
+    c1, d12 = c1 * beta, d12 * beta
+    return _Scaled(a, b1, b2, c1, c2, d11, d12, d21, w0, su, sy, alpha * beta)
+
+
+# ---------------------------------------------------------------------------
+# the three SDPs
+# ---------------------------------------------------------------------------
+def _sym(cp, e):
+    return 0.5 * (e + e.T)
+
+
+def _rs_lmis(cp, p: _Scaled, R, S, g):
+    """The two projected LMIs of GA94 Thm. 4.3 as cvxpy expressions (to be <= 0)."""
+    n, nw, nz = p.a.shape[0], p.b1.shape[1], p.c1.shape[0]
+    n12 = _null(np.hstack([p.b2.T, p.d12.T]), n + nz)
+    n21 = _null(np.hstack([p.c2, p.d21]), n + nw)
+    out = []
+    if n12.shape[1] or nw:
+        m1 = cp.bmat(
+            [
+                [p.a @ R + R @ p.a.T, R @ p.c1.T, p.b1],
+                [p.c1 @ R, -g * np.eye(nz), p.d11],
+                [p.b1.T, p.d11.T, -g * np.eye(nw)],
+            ]
+        )
+        w1 = sla.block_diag(n12, np.eye(nw))
+        out.append(_sym(cp, w1.T @ m1 @ w1))
+    if n21.shape[1] or nz:
+        m2 = cp.bmat(
+            [
+                [p.a.T @ S + S @ p.a, S @ p.b1, p.c1.T],
+                [p.b1.T @ S, -g * np.eye(nw), p.d11.T],
+                [p.c1, p.d11, -g * np.eye(nz)],
+            ]
+        )
+        w2 = sla.block_diag(n21, np.eye(nz))
+        out.append(_sym(cp, w2.T @ m2 @ w2))
+    return out
+
+
+def _solve(cp, prob, solver, tol):
+    kw = {}
+    if solver == "CLARABEL":
+        kw = {"tol_gap_abs": tol, "tol_gap_rel": tol, "tol_feas": tol}
+    elif solver == "SCS":
+        kw = {"eps": max(tol, 1e-9), "max_iters": 200000}
+    try:
+        prob.solve(solver=solver, **kw)
+    except cp.error.SolverError as exc:
+        raise HinfNumericalError(f"cvxpy solver {solver} failed: {exc}") from exc
+    return prob.status
+
+
+_OK = ("optimal", "optimal_inaccurate")
+
+
+def _step1(cp, p, solver, tol, gamma_max):
+    n = p.a.shape[0]
+    R = cp.Variable((n, n), symmetric=True)
+    S = cp.Variable((n, n), symmetric=True)
+    g = cp.Variable()
+    cons = [m << 0 for m in _rs_lmis(cp, p, R, S, g)]
+    cons.append(cp.bmat([[R, np.eye(n)], [np.eye(n), S]]) >> 0)
+    cons.append(g >= 0)
+    if gamma_max is not None:
+        cons.append(g <= gamma_max)
+    prob = cp.Problem(cp.Minimize(g), cons)
+    st = _solve(cp, prob, solver, tol)
+    if st not in _OK or g.value is None:
+        raise HinfInfeasibleError(
+            f"LMI step 1 (minimise gamma) ended with status {st!r}", reason=str(st)
+        )
+    return float(g.value), R.value, S.value, st
+
+
+def _step2(cp, p, g1, rho, solver, tol):
+    rho_r, rho_s = rho
+    """Analytic centre of {LMI1(g1) < 0, LMI2(g1) < 0, [R I; I S] > 0, R, S < rho I}.
+
+    The log-det barrier is invariant under congruence, so the centre is well inside
+    every constraint whatever the scale of its entries (a fixed margin is not).
+    """
+    n = p.a.shape[0]
+    R = cp.Variable((n, n), symmetric=True)
+    S = cp.Variable((n, n), symmetric=True)
+    eye = np.eye(n)
+    blocks = [-m for m in _rs_lmis(cp, p, R, S, g1)]
+    blocks += [
+        _sym(cp, cp.bmat([[R, eye], [eye, S]])),
+        rho_r * eye - R,
+        rho_s * eye - S,
+    ]
+    prob = cp.Problem(cp.Maximize(sum(cp.log_det(e) for e in blocks)))
+    st = _solve(cp, prob, solver, tol)
+    if st not in _OK or R.value is None:
+        raise HinfNumericalError(
+            f"LMI step 2 (centring R, S at gamma = {g1:.6g}) ended with status {st!r}"
+        )
+    return R.value, S.value, st
+
+
+def _step3(cp, p, R, S, solver, tol):
+    n, nw, nz = p.a.shape[0], p.b1.shape[1], p.c1.shape[0]
+    nu, ny = p.b2.shape[1], p.c2.shape[0]
+    R, S = 0.5 * (R + R.T), 0.5 * (S + S.T)
+    u, sv, vt = np.linalg.svd(np.eye(n) - R @ S)
+    M = u * np.sqrt(sv)
+    N = vt.T * np.sqrt(sv)
+    pi1 = np.block([[R, np.eye(n)], [M.T, np.zeros((n, n))]])
+    pi2 = np.block([[np.eye(n), S], [np.zeros((n, n)), N.T]])
+    z = np.zeros
+    a0 = sla.block_diag(p.a, z((n, n)))
+    b0 = np.block([[z((n, n)), p.b2], [np.eye(n), z((n, nu))]])
+    c0 = np.block([[z((n, n)), np.eye(n)], [p.c2, z((ny, n))]])
+    b10 = np.vstack([p.b1, z((n, nw))])
+    c10 = np.hstack([p.c1, z((nz, n))])
+    d120 = np.hstack([z((nz, n)), p.d12])
+    d210 = np.vstack([z((n, nw)), p.d21])
+    om = cp.Variable((n + nu, n + ny))
+    g = cp.Variable()
+    acl = a0 + b0 @ om @ c0
+    bcl = b10 + b0 @ om @ d210
+    ccl = c10 + d120 @ om @ c0
+    dcl = p.d11 + d120 @ om @ d210
+    top = pi2.T @ acl @ pi1
+    blk = cp.bmat(
+        [
+            [top + top.T, pi2.T @ bcl, (ccl @ pi1).T],
+            [(pi2.T @ bcl).T, -g * np.eye(nw), dcl.T],
+            [ccl @ pi1, dcl, -g * np.eye(nz)],
+        ]
+    )
+    cons = [_sym(cp, blk) << 0, cp.norm(om, "fro") <= _OMEGA_MAX]
+    prob = cp.Problem(cp.Minimize(g), cons)
+    st = _solve(cp, prob, solver, tol)
+    if st not in _OK or om.value is None:
+        raise HinfNumericalError(f"LMI step 3 (controller) ended with status {st!r}")
+    o = om.value
+    return o[:n, :n], o[:n, n:], o[n:, :n], o[n:, n:], float(g.value), st
+
+
+def _verify(p: _Scaled, k, g3):
+    """Closed loop (scaled coordinates) stable with norm <= g3 (1 + 1e-3); else raise."""
+    ak, bk, ck, dk = k
+    a0 = np.block([[p.a + p.b2 @ dk @ p.c2, p.b2 @ ck], [bk @ p.c2, ak]])
+    b0 = np.vstack([p.b1 + p.b2 @ dk @ p.d21, bk @ p.d21])
+    c0 = np.hstack([p.c1 + p.d12 @ dk @ p.c2, p.d12 @ ck])
+    d0 = p.d11 + p.d12 @ dk @ p.d21
+    if not (np.all(np.isfinite(a0)) and np.linalg.eigvals(a0).real.max() < 0):
+        raise HinfNumericalError("LMI step 3 controller does not stabilise the loop")
+    from slycot import ab13dd
+
+    nx = a0.shape[0]
+    gpeak = ab13dd("C", "I", "S", "D", nx, b0.shape[1], c0.shape[0], a0, np.eye(nx), b0, c0, d0)[0]
+    nrm = float(gpeak[0]) if np.ndim(gpeak) else float(gpeak)
+    if not nrm <= g3 * (1.0 + 1e-3):
+        raise HinfNumericalError(f"LMI step 3 controller reaches {nrm:.6g} > {g3:.6g}")
+
+
+def _pick_solver(cp, solver):
+    inst = cp.installed_solvers()
+    if solver is None:
+        solver = "CLARABEL" if "CLARABEL" in inst else "SCS"
+    if not isinstance(solver, str) or solver.upper() not in inst:
+        raise MuarcInputError(f"solver must be one of {sorted(inst)} or None, got {solver!r}")
+    return solver.upper()
+
+
+def _worst(*sts):
+    return "optimal" if all(s == "optimal" for s in sts) else "optimal_inaccurate"
+
+
+def hinf_lmi_synthesis(
+    a,
+    b,
+    c,
+    d,
+    nmeas: int,
+    ncont: int,
+    *,
+    solver: str | None = None,
+    tol: float = 1e-7,
+    gamma_max: float | None = None,
+) -> LmiHinfSolution:
+    """Full-order H-infinity controller by LMIs (Gahinet & Apkarian 1994).
+
+    Parameters
+    ----------
+    a, b, c, d : array_like
+        Plant ``P`` with inputs ``[w, u]`` and outputs ``[z, y]`` (u, y last),
+        continuous time.  ``D12``/``D21`` may be rank deficient, ``D11`` and
+        ``D22`` nonzero.
+    nmeas, ncont : int
+        Number of measurements y and controls u.
+    solver : str, optional
+        cvxpy solver name; default CLARABEL if installed, else SCS.
+    tol : float
+        Relative solver tolerance (gap and feasibility).
+    gamma_max : float, optional
+        Upper bound imposed on gamma in step 1 (e.g. a known feasible level).
+
+    Returns
+    -------
+    LmiHinfSolution
+        ``gamma`` is the LMI optimum; the controller's own certified level is
+        ``gamma_k`` (about ``gamma * (1 + 2e-4)``).
+
+    Raises
+    ------
+    LmiUnavailableError
+        cvxpy is not installed.
+    MuarcInputError
+        Bad arrays, partition, solver name, tol or gamma_max.
+    HinfInfeasibleError
+        Step 1 infeasible (plant not stabilisable/detectable from u/y, or
+        ``gamma_max`` too small).
+    HinfNumericalError
+        A later solve failed.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a, b = np.array([[-1.0]]), np.array([[1.0, 1.0]])
+    >>> c, d = np.array([[1.0], [1.0]]), np.array([[0.0, 1.0], [1.0, 0.0]])
+    >>> sol = hinf_lmi_synthesis(a, b, c, d, 1, 1)
+    >>> bool(abs(sol.gamma - (np.sqrt(2) - 1)) < 1e-4)
+    True
+    """
+    t0 = time.perf_counter()
+    cp = _cvxpy()
+    a, b, c, d = _check(a, b, c, d, nmeas, ncont)
+    if not (isinstance(tol, int | float) and np.isfinite(tol) and 0 < tol < 1e-2):
+        raise MuarcInputError(f"tol must be a float in (0, 1e-2), got {tol!r}")
+    solver = _pick_solver(cp, solver)
+    nz = c.shape[0] - nmeas
+    nw = b.shape[1] - ncont
+    d22 = d[nz:, nw:].copy()
+    d0 = d.copy()
+    d0[nz:, nw:] = 0.0
+    p = _scale(a, b, c, d0, nmeas, ncont)
+    gmax = None
+    if gamma_max is not None:
+        if not (isinstance(gamma_max, int | float) and np.isfinite(gamma_max) and gamma_max > 0):
+            raise MuarcInputError(f"gamma_max must be a finite float > 0, got {gamma_max!r}")
+        gmax = float(gamma_max) * p.gscale
+    g_opt, r1, s1, st1 = _step1(cp, p, solver, tol, gmax)
+    # second pass in coordinates where R ~ I (wide-band problems: the first solve stops
+    # early when eig(R) spans many decades); kept only if it improves gamma
+    p2 = _recoordinate(p, r1)
+    if p2 is not None:
+        try:
+            g2, r2_, s2_, st2_ = _step1(cp, p2, solver, tol, gmax)
+        except (HinfNumericalError, HinfInfeasibleError):
+            g2 = np.inf
+        if g2 < g_opt:
+            p, g_opt, r1, s1, st1 = p2, g2, r2_, s2_, st2_
+    # rescale z so that the optimum is ~1: margins and tolerances are then relative
+    zs = 1.0 / max(g_opt, _GAMMA_FLOOR)
+    p.c1, p.d11, p.d12 = p.c1 * zs, p.d11 * zs, p.d12 * zs
+    # (R, S) -> (R / zs, S zs) under this scaling (congruence of the LMIs of Thm. 4.3);
+    # step 2 stays within a few times the size of the step-1 solution
+    rho = (
+        _RHO_FACTOR * max(1.0, np.abs(np.linalg.eigvalsh(r1)).max() / zs),
+        _RHO_FACTOR * max(1.0, np.abs(np.linalg.eigvalsh(s1)).max() * zs),
+    )
+    last = None
+    for backoff in _BACKOFFS:
+        try:
+            r2, s2, st2 = _step2(cp, p, 1.0 + backoff, rho, solver, tol)
+            ak, bk, ck, dk, g3, st3 = _step3(cp, p, r2, s2, solver, tol)
+            _verify(p, (ak, bk, ck, dk), g3)
+            break
+        except HinfNumericalError as exc:
+            last = exc
+    else:
+        raise last
+    g3 = g3 / zs
+    # undo scalings: u = su u~, y~ = sy y, s = w0 s~  (K(s) = su K~(s/w0) sy)
+    ak, bk = ak * p.w0, bk @ p.sy * p.w0
+    ck, dk = p.su @ ck, p.su @ dk @ p.sy
+    # undo the loop transformation y~ = y - D22 u
+    if np.any(d22):
+        e = np.eye(ncont) + dk @ d22
+        if np.linalg.cond(e) > 1e12:
+            raise HinfNumericalError("loop transformation for D22 is singular (I + DK D22)")
+        ei = np.linalg.inv(e)
+        ak = ak - bk @ d22 @ ei @ ck
+        bk = bk @ (np.eye(nmeas) - d22 @ ei @ dk)
+        ck, dk = ei @ ck, ei @ dk
+    return LmiHinfSolution(
+        gamma=g_opt / p.gscale,
+        ak=ak,
+        bk=bk,
+        ck=ck,
+        dk=dk,
+        status=_worst(st1, st2, st3),
+        solver=solver,
+        time_s=time.perf_counter() - t0,
+        gamma_k=g3 / p.gscale,
+    )
