@@ -64,8 +64,8 @@ __all__ = ["LmiHinfSolution", "LmiUnavailableError", "hinf_lmi_synthesis"]
 
 _BACKOFFS = (2e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0, 1e2, 1e3, 1e4, 1e5, 1e6)  # step 2 tries
 _GAMMA_FLOOR = 1e-6  # scaled data are O(1): a smaller optimum is treated as this
-_OMEGA_MAX = 1e8
-_RHO_FACTOR = 3.0  # R, S <= factor * (size of the step-1 solution) in step 2  # bound on ||Omega||_F in scaled coordinates (step 3)
+_HAT_BOUND = 1e4  # ||(Ah, Bh, Ch, Dh)|| <= factor * max(1, ||R||, ||S||) in step 3
+_RHO_FACTOR = 3.0  # R, S <= factor * (size of the step-1 solution) in step 2
 
 
 class LmiUnavailableError(MuarcError, ImportError):
@@ -357,6 +357,61 @@ def _step2(cp, p, g1, rho, solver, tol):
 
 
 def _step3(cp, p, R, S, solver, tol):
+    """Controller for fixed (R, S): the basic LMI after the congruence by Pi1, Pi2.
+
+    In the variables (Scherer, Gahinet & Chilali 1997, IEEE TAC 42(7), sec. IV)
+    ``Dh = DK``, ``Ch = DK C2 R + CK M'``, ``Bh = S B2 DK + N BK`` and
+    ``Ah = S (A + B2 DK C2) R + S B2 CK M' + N BK C2 R + N AK M'`` the block
+    ``Pi2' Acl Pi1`` is ``[A R + B2 Ch, A + B2 Dh C2; Ah, S A + Bh C2]`` and the LMI is
+    affine and well scaled; ``Omega`` is recovered by solves with ``M`` and ``N``.
+    """
+    n, nw, nz = p.a.shape[0], p.b1.shape[1], p.c1.shape[0]
+    nu, ny = p.b2.shape[1], p.c2.shape[0]
+    R, S = 0.5 * (R + R.T), 0.5 * (S + S.T)
+    u, sv, vt = np.linalg.svd(np.eye(n) - R @ S)
+    M = u * np.sqrt(sv)
+    N = vt.T * np.sqrt(sv)
+    ah = cp.Variable((n, n))
+    bh = cp.Variable((n, ny))
+    ch = cp.Variable((nu, n))
+    dh = cp.Variable((nu, ny))
+    g = cp.Variable()
+    a, b1, b2, c1, c2 = p.a, p.b1, p.b2, p.c1, p.c2
+    top = cp.bmat([[a @ R + b2 @ ch, a + b2 @ dh @ c2], [ah, S @ a + bh @ c2]])
+    pb = cp.bmat([[b1 + b2 @ dh @ p.d21], [S @ b1 + bh @ p.d21]])
+    cp1 = cp.bmat([[c1 @ R + p.d12 @ ch, c1 + p.d12 @ dh @ c2]])
+    dcl = p.d11 + p.d12 @ dh @ p.d21
+    blk = cp.bmat(
+        [
+            [top + top.T, pb, cp1.T],
+            [pb.T, -g * np.eye(nw), dcl.T],
+            [cp1, dcl, -g * np.eye(nz)],
+        ]
+    )
+    hats = cp.hstack(
+        [
+            cp.vec(ah, order="F"),
+            cp.vec(bh, order="F"),
+            cp.vec(ch, order="F"),
+            cp.vec(dh, order="F"),
+        ]
+    )
+    bound = _HAT_BOUND * max(1.0, np.linalg.norm(R, 2), np.linalg.norm(S, 2))
+    cons = [_sym(cp, blk) << 0, cp.norm(hats, 2) <= bound]
+    prob = cp.Problem(cp.Minimize(g), cons)
+    st = _solve(cp, prob, solver, tol)
+    if st not in _OK or ah.value is None:
+        raise HinfNumericalError(f"LMI step 3 (controller) ended with status {st!r}")
+    dk = dh.value
+    ck = np.linalg.solve(M, (ch.value - dk @ c2 @ R).T).T
+    bk = np.linalg.solve(N, bh.value - S @ b2 @ dk)
+    rest = ah.value - S @ (a + b2 @ dk @ c2) @ R - S @ b2 @ ck @ M.T - N @ bk @ c2 @ R
+    ak = np.linalg.solve(M, np.linalg.solve(N, rest).T).T
+    return ak, bk, ck, dk, float(g.value), st
+
+
+def _step3_omega(cp, p, R, S, solver, tol):
+    """Step 3 with Omega itself as the variable (GA94 eq. (4.3)-(4.6)); the fallback."""
     n, nw, nz = p.a.shape[0], p.b1.shape[1], p.c1.shape[0]
     nu, ny = p.b2.shape[1], p.c2.shape[0]
     R, S = 0.5 * (R + R.T), 0.5 * (S + S.T)
@@ -387,7 +442,7 @@ def _step3(cp, p, R, S, solver, tol):
             [ccl @ pi1, dcl, -g * np.eye(nz)],
         ]
     )
-    cons = [_sym(cp, blk) << 0, cp.norm(om, "fro") <= _OMEGA_MAX]
+    cons = [_sym(cp, blk) << 0, cp.norm(om, "fro") <= 1e8]
     prob = cp.Problem(cp.Minimize(g), cons)
     st = _solve(cp, prob, solver, tol)
     if st not in _OK or om.value is None:
@@ -520,17 +575,29 @@ def hinf_lmi_synthesis(
         _RHO_FACTOR * max(1.0, np.abs(np.linalg.eigvalsh(r1)).max() / zs),
         _RHO_FACTOR * max(1.0, np.abs(np.linalg.eigvalsh(s1)).max() * zs),
     )
-    last = None
+    best, last = None, None
     for backoff in _BACKOFFS:
         try:
             r2, s2, st2 = _step2(cp, p, 1.0 + backoff, rho, solver, tol)
-            ak, bk, ck, dk, g3, st3 = _step3(cp, p, r2, s2, solver, tol)
-            _verify(p, (ak, bk, ck, dk), g3)
-            break
         except HinfNumericalError as exc:
             last = exc
-    else:
+            continue
+        for step3 in (_step3, _step3_omega):
+            try:
+                k = step3(cp, p, r2, s2, solver, tol)
+                _verify(p, k[:4], k[4])
+            except HinfNumericalError as exc:
+                last = exc
+                continue
+            if best is None or k[4] < best[0][4]:
+                best = (k, st2)
+            if k[4] <= (1.0 + backoff) * (1.0 + 1e-3):
+                break
+        if best is not None and best[0][4] <= (1.0 + backoff) * (1.0 + 1e-3):
+            break
+    if best is None:
         raise last
+    (ak, bk, ck, dk, g3, st3), st2 = best
     g3 = g3 / zs
     # undo scalings: u = su u~, y~ = sy y, s = w0 s~  (K(s) = su K~(s/w0) sy)
     ak, bk = ak * p.w0, bk @ p.sy * p.w0
