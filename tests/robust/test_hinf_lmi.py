@@ -106,7 +106,7 @@ def test_singular_d21_zero_gives_finite_gamma_and_stable_loop():
     mre, nrm = _loop(pr.arrays, sol, pr.nmeas, pr.ncont)
     assert mre < 0
     assert nrm <= sol.gamma_k * (1 + 1e-3)
-    assert nrm >= sol.gamma * (1 - 1e-3)
+    assert sol.gamma * (1 - 1e-3) <= nrm <= sol.gamma * 1.02  # measured: 1.0100
     # regularised problem (D21 -> [D21, eps I]) is regular; its optimum bounds the infimum
     eps = 1e-3
     a, b, c, d = pr.arrays
@@ -128,6 +128,15 @@ def test_singular_d12_rank_deficient_gives_finite_gamma_and_stable_loop():
     mre, nrm = _loop(pr.arrays, sol, pr.nmeas, pr.ncont)
     assert mre < 0
     assert sol.gamma * (1 - 1e-3) <= nrm <= sol.gamma_k * (1 + 1e-3)
+
+
+def test_singular_jw_poles_and_noise_free_measurement():
+    # NN2 (COMPleib; Levine & Athans): undamped oscillator (poles +-j), D21 = 0
+    pr = _problem("NN2")
+    sol = hinf_lmi_synthesis(*pr.arrays, pr.nmeas, pr.ncont)
+    mre, nrm = _loop(pr.arrays, sol, pr.nmeas, pr.ncont)
+    assert mre < 0
+    assert sol.gamma * (1 - 1e-3) <= nrm <= sol.gamma * (1 + 2e-3)  # measured: 1.0010
 
 
 def test_gamma_max_below_optimum_is_infeasible():

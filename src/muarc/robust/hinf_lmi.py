@@ -64,6 +64,7 @@ __all__ = ["LmiHinfSolution", "LmiUnavailableError", "hinf_lmi_synthesis"]
 
 _BACKOFFS = (2e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0, 1e2, 1e3, 1e4, 1e5, 1e6)  # step 2 tries
 _GAMMA_FLOOR = 1e-6  # scaled data are O(1): a smaller optimum is treated as this
+_TAUS = (1e-2, 1e-3, 1e-4)  # coupling margins tried in the joint solve
 _HAT_BOUND = 1e4  # ||(Ah, Bh, Ch, Dh)|| <= factor * max(1, ||R||, ||S||) in step 3
 _RHO_FACTOR = 3.0  # R, S <= factor * (size of the step-1 solution) in step 2
 
@@ -356,26 +357,15 @@ def _step2(cp, p, g1, rho, solver, tol):
     return R.value, S.value, st
 
 
-def _step3(cp, p, R, S, solver, tol):
-    """Controller for fixed (R, S): the basic LMI after the congruence by Pi1, Pi2.
+def _hat_lmi(cp, p, R, S, ah, bh, ch, dh, g):
+    """Basic LMI after the congruence by diag(Pi1, I, I), in the linearising variables.
 
-    In the variables (Scherer, Gahinet & Chilali 1997, IEEE TAC 42(7), sec. IV)
-    ``Dh = DK``, ``Ch = DK C2 R + CK M'``, ``Bh = S B2 DK + N BK`` and
-    ``Ah = S (A + B2 DK C2) R + S B2 CK M' + N BK C2 R + N AK M'`` the block
-    ``Pi2' Acl Pi1`` is ``[A R + B2 Ch, A + B2 Dh C2; Ah, S A + Bh C2]`` and the LMI is
-    affine and well scaled; ``Omega`` is recovered by solves with ``M`` and ``N``.
+    ``Dh = DK``, ``Ch = DK C2 R + CK M'``, ``Bh = S B2 DK + N BK``,
+    ``Ah = S (A + B2 DK C2) R + S B2 CK M' + N BK C2 R + N AK M'`` (Scherer, Gahinet &
+    Chilali 1997, IEEE TAC 42(7), sec. IV; GA94 sec. 4.2): ``Pi2' Acl Pi1`` is
+    ``[A R + B2 Ch, A + B2 Dh C2; Ah, S A + Bh C2]``.  Affine in (R, S, hats, g).
     """
-    n, nw, nz = p.a.shape[0], p.b1.shape[1], p.c1.shape[0]
-    nu, ny = p.b2.shape[1], p.c2.shape[0]
-    R, S = 0.5 * (R + R.T), 0.5 * (S + S.T)
-    u, sv, vt = np.linalg.svd(np.eye(n) - R @ S)
-    M = u * np.sqrt(sv)
-    N = vt.T * np.sqrt(sv)
-    ah = cp.Variable((n, n))
-    bh = cp.Variable((n, ny))
-    ch = cp.Variable((nu, n))
-    dh = cp.Variable((nu, ny))
-    g = cp.Variable()
+    nw, nz = p.b1.shape[1], p.c1.shape[0]
     a, b1, b2, c1, c2 = p.a, p.b1, p.b2, p.c1, p.c2
     top = cp.bmat([[a @ R + b2 @ ch, a + b2 @ dh @ c2], [ah, S @ a + bh @ c2]])
     pb = cp.bmat([[b1 + b2 @ dh @ p.d21], [S @ b1 + bh @ p.d21]])
@@ -388,26 +378,64 @@ def _step3(cp, p, R, S, solver, tol):
             [cp1, dcl, -g * np.eye(nz)],
         ]
     )
-    hats = cp.hstack(
-        [
-            cp.vec(ah, order="F"),
-            cp.vec(bh, order="F"),
-            cp.vec(ch, order="F"),
-            cp.vec(dh, order="F"),
-        ]
-    )
+    return _sym(cp, blk)
+
+
+def _hat_vars(cp, p):
+    n, nu, ny = p.a.shape[0], p.b2.shape[1], p.c2.shape[0]
+    hv = (cp.Variable((n, n)), cp.Variable((n, ny)), cp.Variable((nu, n)), cp.Variable((nu, ny)))
+    flat = cp.hstack([cp.vec(v, order="F") for v in hv])
+    return hv, flat
+
+
+def _recover(p, R, S, ah, bh, ch, dh):
+    """Omega = [AK BK; CK DK] from the linearising variables (I - R S = M N', SVD)."""
+    n = p.a.shape[0]
+    u, sv, vt = np.linalg.svd(np.eye(n) - R @ S)
+    M = u * np.sqrt(sv)
+    N = vt.T * np.sqrt(sv)
+    a, b2, c2 = p.a, p.b2, p.c2
+    dk = dh
+    ck = np.linalg.solve(M, (ch - dk @ c2 @ R).T).T
+    bk = np.linalg.solve(N, bh - S @ b2 @ dk)
+    rest = ah - S @ (a + b2 @ dk @ c2) @ R - S @ b2 @ ck @ M.T - N @ bk @ c2 @ R
+    ak = np.linalg.solve(M, np.linalg.solve(N, rest).T).T
+    return ak, bk, ck, dk
+
+
+def _step_joint(cp, p, g1, tau, solver, tol):
+    """(R, S) and the controller together at fixed g1: smallest controller variables
+    with ``[R I; I S] >= tau I`` (keeps I - R S, hence M and N, invertible)."""
+    n = p.a.shape[0]
+    R = cp.Variable((n, n), symmetric=True)
+    S = cp.Variable((n, n), symmetric=True)
+    (ah, bh, ch, dh), flat = _hat_vars(cp, p)
+    t = cp.Variable()
+    eye = np.eye(n)
+    cons = [
+        _hat_lmi(cp, p, R, S, ah, bh, ch, dh, g1) << 0,
+        _sym(cp, cp.bmat([[R, eye], [eye, S]])) >> tau * np.eye(2 * n),
+        cp.norm(flat, 2) <= t,
+    ]
+    st = _solve(cp, cp.Problem(cp.Minimize(t), cons), solver, tol)
+    if st not in _OK or R.value is None:
+        raise HinfNumericalError(f"joint LMI at gamma = {g1:.6g} ended with status {st!r}")
+    k = _recover(p, R.value, S.value, ah.value, bh.value, ch.value, dh.value)
+    return (*k, g1, st)
+
+
+def _step3(cp, p, R, S, solver, tol):
+    """Controller for fixed (R, S): minimise g in the linearised basic LMI."""
+    R, S = 0.5 * (R + R.T), 0.5 * (S + S.T)
+    (ah, bh, ch, dh), flat = _hat_vars(cp, p)
+    g = cp.Variable()
     bound = _HAT_BOUND * max(1.0, np.linalg.norm(R, 2), np.linalg.norm(S, 2))
-    cons = [_sym(cp, blk) << 0, cp.norm(hats, 2) <= bound]
-    prob = cp.Problem(cp.Minimize(g), cons)
-    st = _solve(cp, prob, solver, tol)
+    cons = [_hat_lmi(cp, p, R, S, ah, bh, ch, dh, g) << 0, cp.norm(flat, 2) <= bound]
+    st = _solve(cp, cp.Problem(cp.Minimize(g), cons), solver, tol)
     if st not in _OK or ah.value is None:
         raise HinfNumericalError(f"LMI step 3 (controller) ended with status {st!r}")
-    dk = dh.value
-    ck = np.linalg.solve(M, (ch.value - dk @ c2 @ R).T).T
-    bk = np.linalg.solve(N, bh.value - S @ b2 @ dk)
-    rest = ah.value - S @ (a + b2 @ dk @ c2) @ R - S @ b2 @ ck @ M.T - N @ bk @ c2 @ R
-    ak = np.linalg.solve(M, np.linalg.solve(N, rest).T).T
-    return ak, bk, ck, dk, float(g.value), st
+    k = _recover(p, R, S, ah.value, bh.value, ch.value, dh.value)
+    return (*k, float(g.value), st)
 
 
 def _step3_omega(cp, p, R, S, solver, tol):
@@ -467,6 +495,7 @@ def _verify(p: _Scaled, k, g3):
     nrm = float(gpeak[0]) if np.ndim(gpeak) else float(gpeak)
     if not nrm <= g3 * (1.0 + 1e-3):
         raise HinfNumericalError(f"LMI step 3 controller reaches {nrm:.6g} > {g3:.6g}")
+    return max(nrm, g3)
 
 
 def _pick_solver(cp, solver):
@@ -577,6 +606,19 @@ def hinf_lmi_synthesis(
     )
     best, last = None, None
     for backoff in _BACKOFFS:
+        target = (1.0 + backoff) * (1.0 + 1e-3)
+        for tau in _TAUS:  # (R, S) and controller together (fast; fails on some plants)
+            try:
+                k = _step_joint(cp, p, 1.0 + backoff, tau, solver, tol)
+                g_ver = _verify(p, k[:4], k[4])
+            except HinfNumericalError as exc:
+                last = exc
+                continue
+            if best is None or g_ver < best[0][4]:
+                best = ((*k[:4], g_ver, k[5]), k[5])
+            break
+        if best is not None and best[0][4] <= target:
+            break
         try:
             r2, s2, st2 = _step2(cp, p, 1.0 + backoff, rho, solver, tol)
         except HinfNumericalError as exc:
@@ -585,15 +627,15 @@ def hinf_lmi_synthesis(
         for step3 in (_step3, _step3_omega):
             try:
                 k = step3(cp, p, r2, s2, solver, tol)
-                _verify(p, k[:4], k[4])
+                g_ver = _verify(p, k[:4], k[4])
             except HinfNumericalError as exc:
                 last = exc
                 continue
-            if best is None or k[4] < best[0][4]:
-                best = (k, st2)
-            if k[4] <= (1.0 + backoff) * (1.0 + 1e-3):
+            if best is None or g_ver < best[0][4]:
+                best = ((*k[:4], g_ver, k[5]), st2)
+            if g_ver <= target:
                 break
-        if best is not None and best[0][4] <= (1.0 + backoff) * (1.0 + 1e-3):
+        if best is not None and best[0][4] <= target:
             break
     if best is None:
         raise last
