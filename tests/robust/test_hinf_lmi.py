@@ -22,10 +22,10 @@ import pytest
 
 pytest.importorskip("cvxpy")
 
-from muarc.errors import MuarcError  # noqa: E402
-from muarc.robust.errors import HinfInfeasibleError, HinfNumericalError  # noqa: E402
-from muarc.robust.genplant import lft_lower_arrays  # noqa: E402
-from muarc.robust.hinf_lmi import (  # noqa: E402
+from muarc.errors import MuarcError
+from muarc.robust.errors import HinfInfeasibleError, HinfNumericalError
+from muarc.robust.genplant import lft_lower_arrays
+from muarc.robust.hinf_lmi import (
     LmiHinfSolution,
     LmiUnavailableError,
     hinf_lmi_synthesis,
@@ -152,7 +152,7 @@ def test_unstabilisable_plant_is_infeasible():
     c = np.array([[1.0, 1.0], [0.0, 0.0], [1.0, 1.0]])
     d = np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
     # step 1 is infeasible: the solver reports it, or fails to converge on it
-    with pytest.raises((HinfInfeasibleError, HinfNumericalError), match="step 1|solver"):
+    with pytest.raises((HinfInfeasibleError, HinfNumericalError), match=r"step 1|solver"):
         hinf_lmi_synthesis(a, b, c, d, 1, 1)
 
 

@@ -22,29 +22,44 @@ iff symmetric ``R, S`` exist with::
 
 All three are affine in ``(R, S, g)``, so ``g`` is minimised directly (one SDP).
 
-Step 2 -- a well-centred ``(R, S)``.  At ``g1 = g_opt (1 + backoff)`` the three
-LMIs are solved again, maximising their common margin ``t`` (``<= -t I`` and
-``[R I; I S] >= t I``) with ``R, S <= rho I``: a controller built from an
-(R, S) on the boundary of the feasible set would be marginal.
-
-Step 3 -- the controller.  GA94 sec. 4.2: factor ``I - R S = M N'`` (SVD,
-balanced factors), so that ``X_cl = [S N; N' *]`` solves
-``X_cl Pi1 = Pi2`` with ``Pi1 = [R I; M' 0]``, ``Pi2 = [I S; 0 N']``.  The
-bounded-real ("basic") LMI of the closed loop, multiplied by ``diag(Pi1, I, I)``
-from the right and its transpose from the left,
+Step 2 -- the controller, at ``g1 = g_opt (1 + backoff)`` with backoff tried in
+``2e-4, 1e-3, 1e-2, ...`` until a controller is verified.  GA94 sec. 4.2: factor
+``I - R S = M N'`` (SVD, balanced factors), so that ``X_cl = [S N; N' *]``
+solves ``X_cl Pi1 = Pi2`` with ``Pi1 = [R I; M' 0]``, ``Pi2 = [I S; 0 N']``.
+The bounded-real ("basic") LMI of the closed loop, multiplied by
+``diag(Pi1, I, I)`` on the right and its transpose on the left::
 
     [ He(Pi2' Acl Pi1)  Pi2' Bcl   Pi1' Ccl' ]
     [ *                 -g I       Dcl'      ]  < 0,     Pi1' X_cl Pi1 = [R I; I S],
     [ *                 *          -g I      ]
 
-is affine in ``Omega = [AK BK; CK DK]`` (``Acl = A0 + B0 Omega C0``, ...; GA94
-eq. (4.3)-(4.6)) and never needs ``X_cl`` or ``M^{-1}``.  ``g`` is minimised over
-``Omega`` (a small SDP) with a norm bound on ``Omega``.
+is affine in the linearising variables ``(Ah, Bh, Ch, Dh)`` of Scherer, Gahinet
+& Chilali (1997), IEEE TAC 42(7), sec. IV, jointly with ``(R, S)``; ``Omega =
+[AK BK; CK DK]`` follows by solves with ``M`` and ``N`` (GA94 eq. (4.3)-(4.6)).
 
-Scaling (before step 1): states balanced (SLICOT TB01ID), time rescaled so that
-``||A|| ~ 1`` (``s = w0 s~``), controls/measurements normalised (columns of
-``[B2; D12]``, rows of ``[C2 D21]``), and ``w``/``z`` scaled by scalars (the
-norm scales by their product, undone on ``g``).  ``D22 != 0`` is removed by the
+(a) joint solve at ``g1``: smallest ``||(Ah, Bh, Ch, Dh)||`` with
+    ``[R I; I S] >= tau I`` (tau = 1e-2, 1e-3, 1e-4); near-optimal controllers of
+    singular problems have large gains, this keeps them as small as ``g1`` allows;
+(b) fallback: analytic centre of the projected LMIs at ``g1`` (log-det barrier,
+    ``R, S`` bounded by 3x the step-1 solution), then ``g`` minimised over the
+    controller variables with that ``(R, S)`` fixed (hat variables, then
+    ``Omega`` itself).
+
+Every candidate is verified on the scaled plant (closed loop stable, SLICOT
+AB13DD norm within ``g (1 + 1e-3)``); the best verified one is returned and its
+level is ``gamma_k``.
+
+Scaling (before step 1): states balanced (SLICOT TB01ID), time rescaled by the
+geometric mean of the extreme |eigenvalues| of A (``s = w0 s~``),
+controls/measurements normalised (columns of ``[B2; D12]``, rows of
+``[C2 D21]``), LQG-balanced state coordinates, and ``w``/``z`` scaled by scalars
+(the norm scales by their product, undone on ``g``).  When the step-1 ``R``
+spans more than four decades, step 1 is solved again in coordinates where
+``eig(R)`` is compressed (``x = U |L|^(1/4) x~``), and the better optimum kept;
+before step 2, ``z`` is scaled by ``1 / g_opt`` so that the levels are ~1.
+Accuracy measured (benchmarks/bench_hinf_suite.py): gamma within 1e-5..5e-4 of
+SLICOT on regular plants; wide-band mixed-sensitivity plants can end up to
+~0.2 % above (solver accuracy, R and S spanning many decades).  ``D22 != 0`` is removed by the
 loop transformation ``y~ = y - D22 u`` and restored on ``K``.  The returned
 controller is for the ORIGINAL plant, ``u = K y``.
 """
@@ -59,6 +74,7 @@ import scipy.linalg as sla
 
 from muarc.errors import MuarcError, MuarcInputError
 from muarc.robust.errors import HinfInfeasibleError, HinfNumericalError
+from muarc.robust.hinf_lmi_prep import Scaled, check_plant, null_basis, recoordinate, scale_plant
 
 __all__ = ["LmiHinfSolution", "LmiUnavailableError", "hinf_lmi_synthesis"]
 
@@ -118,160 +134,17 @@ def _cvxpy():
 
 
 # ---------------------------------------------------------------------------
-# input checks and scaling
-# ---------------------------------------------------------------------------
-def _as_matrix(x, name):
-    try:
-        m = np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise MuarcInputError(f"{name} must be a real 2-D array, got {type(x).__name__}") from exc
-    if m.ndim != 2:
-        raise MuarcInputError(f"{name} must be a 2-D array, got shape {m.shape}")
-    if not np.all(np.isfinite(m)):
-        raise MuarcInputError(f"{name} must be finite, found nan/inf")
-    return m
-
-
-def _check(a, b, c, d, nmeas, ncont):
-    a, b, c, d = (_as_matrix(x, nm) for x, nm in zip((a, b, c, d), "abcd", strict=True))
-    n = a.shape[0]
-    if a.shape != (n, n) or n == 0:
-        raise MuarcInputError(f"a must be square with at least one state, got shape {a.shape}")
-    if b.shape[0] != n or c.shape[1] != n:
-        raise MuarcInputError(
-            f"b must have {n} rows and c {n} columns, got b {b.shape}, c {c.shape}"
-        )
-    if d.shape != (c.shape[0], b.shape[1]):
-        raise MuarcInputError(f"d must be {c.shape[0]}x{b.shape[1]}, got {d.shape}")
-    for name, v, tot in (("nmeas", nmeas, c.shape[0]), ("ncont", ncont, b.shape[1])):
-        if isinstance(v, bool) or not isinstance(v, int | np.integer):
-            raise MuarcInputError(f"{name} must be an int, got {v!r}")
-        if not 1 <= v < tot:
-            raise MuarcInputError(f"{name} must satisfy 1 <= {name} < {tot}, got {v}")
-    return a, b, c, d
-
-
-def _balance(a, b, c):
-    from slycot import tb01id
-
-    _, ab, bb, cb, _ = tb01id(
-        a.shape[0], b.shape[1], c.shape[0], 1e12, a.copy(), b.copy(), c.copy(), job="A"
-    )
-    return ab, bb, cb
-
-
-def _lqg_balance(a, b1, b2, c1, c2):
-    """LQG-balanced state coordinates (Jonckheere & Silverman 1983, IEEE TAC 28(10)).
-
-    The filter and control Riccati solutions of ``(A, [B1 B2], [C1; C2])`` with unit
-    weights are made equal and diagonal; the LMI variables R, S (inverses of the
-    H-infinity Riccati solutions up to gamma) are then far better conditioned than
-    in the plant's own coordinates.  Kept as is when a Riccati solve fails or the
-    transformation is ill-conditioned.
-    """
-    b = np.hstack([b1, b2])
-    c = np.vstack([c1, c2])
-    try:
-        pf = sla.solve_continuous_are(a.T, c.T, b @ b.T, np.eye(c.shape[0]))
-        qc = sla.solve_continuous_are(a, b, c.T @ c, np.eye(b.shape[1]))
-        lo = np.linalg.cholesky(0.5 * (pf + pf.T))
-        w, u = np.linalg.eigh(lo.T @ qc @ lo)
-    except (np.linalg.LinAlgError, ValueError):
-        return a, b1, b2, c1, c2
-    sig = np.sqrt(np.clip(w, 1e-16 * max(w.max(), 1e-300), None))
-    t = lo @ u / np.sqrt(np.sqrt(sig))[None, :]
-    if not np.all(np.isfinite(t)) or np.linalg.cond(t) > 1e10:
-        return a, b1, b2, c1, c2
-    ti = np.linalg.inv(t)
-    return ti @ a @ t, ti @ b1, ti @ b2, c1 @ t, c2 @ t
-
-
-def _recoordinate(p: _Scaled, r: np.ndarray) -> _Scaled | None:
-    """Plant in coordinates x = T x~ with T = U |L|^(1/4) (R = U L U'): eig(R~) ~ sqrt(eig R)."""
-    w, u = np.linalg.eigh(0.5 * (r + r.T))
-    w = np.abs(w)
-    if not w.min() > 0 or w.max() / w.min() < 1e4:
-        return None
-    t = u * np.sqrt(np.sqrt(w))[None, :]
-    ti = (u / np.sqrt(np.sqrt(w))[None, :]).T
-    return _Scaled(
-        ti @ p.a @ t,
-        ti @ p.b1,
-        ti @ p.b2,
-        p.c1 @ t,
-        p.c2 @ t,
-        p.d11,
-        p.d12,
-        p.d21,
-        p.w0,
-        p.su,
-        p.sy,
-        p.gscale,
-    )
-
-
-def _null(m, n_rows):
-    """Orthonormal basis (n_rows x k) of ker(m)."""
-    if m.size == 0:
-        return np.eye(n_rows)
-    return sla.null_space(m, rcond=1e-10 * max(1.0, np.linalg.norm(m, 2)))
-
-
-@dataclass
-class _Scaled:
-    a: np.ndarray
-    b1: np.ndarray
-    b2: np.ndarray
-    c1: np.ndarray
-    c2: np.ndarray
-    d11: np.ndarray
-    d12: np.ndarray
-    d21: np.ndarray
-    w0: float  # time scale, s = w0 s~
-    su: np.ndarray  # u = su u~
-    sy: np.ndarray  # y~ = sy y
-    gscale: float  # gamma~ = gscale gamma
-
-
-def _scale(a, b, c, d, nmeas, ncont) -> _Scaled:
-    nw, nz = b.shape[1] - ncont, c.shape[0] - nmeas
-    a, b, c = _balance(a, b, c)
-    # time scale: geometric mean of the extreme nonzero |eigenvalues| of A
-    lam = np.abs(np.linalg.eigvals(a))
-    lam = lam[lam > 1e-12 * max(1.0, float(np.linalg.norm(a, 1)))]
-    w0 = float(np.sqrt(lam.max() * lam.min())) if lam.size else 1.0
-    a, b = a / w0, b / w0
-    b1, b2, c1, c2 = b[:, :nw], b[:, nw:], c[:nz], c[nz:]
-    d11, d12, d21 = d[:nz, :nw], d[:nz, nw:], d[nz:, :nw]
-    cu = np.linalg.norm(np.vstack([b2, d12]), axis=0)
-    su = np.diag(1.0 / np.where(cu > 0, cu, 1.0))
-    ry = np.linalg.norm(np.hstack([c2, d21]), axis=1)
-    sy = np.diag(1.0 / np.where(ry > 0, ry, 1.0))
-    b2, d12 = b2 @ su, d12 @ su
-    c2, d21 = sy @ c2, sy @ d21
-    a, b1, b2, c1, c2 = _lqg_balance(a, b1, b2, c1, c2)
-    # scalar scalings of w and z (the norm scales by alpha*beta)
-    nb = np.linalg.norm(np.vstack([b1, d21]), 2)
-    nc = np.linalg.norm(np.hstack([c1, d12]), 2)
-    alpha = 1.0 / nb if nb > 0 else 1.0
-    beta = 1.0 / nc if nc > 0 else 1.0
-    b1, d21, d11 = b1 * alpha, d21 * alpha, d11 * alpha * beta
-    c1, d12 = c1 * beta, d12 * beta
-    return _Scaled(a, b1, b2, c1, c2, d11, d12, d21, w0, su, sy, alpha * beta)
-
-
-# ---------------------------------------------------------------------------
 # the three SDPs
 # ---------------------------------------------------------------------------
 def _sym(cp, e):
     return 0.5 * (e + e.T)
 
 
-def _rs_lmis(cp, p: _Scaled, R, S, g):
+def _rs_lmis(cp, p: Scaled, R, S, g):
     """The two projected LMIs of GA94 Thm. 4.3 as cvxpy expressions (to be <= 0)."""
     n, nw, nz = p.a.shape[0], p.b1.shape[1], p.c1.shape[0]
-    n12 = _null(np.hstack([p.b2.T, p.d12.T]), n + nz)
-    n21 = _null(np.hstack([p.c2, p.d21]), n + nw)
+    n12 = null_basis(np.hstack([p.b2.T, p.d12.T]), n + nz)
+    n21 = null_basis(np.hstack([p.c2, p.d21]), n + nw)
     out = []
     if n12.shape[1] or nw:
         m1 = cp.bmat(
@@ -479,7 +352,7 @@ def _step3_omega(cp, p, R, S, solver, tol):
     return o[:n, :n], o[:n, n:], o[n:, :n], o[n:, n:], float(g.value), st
 
 
-def _verify(p: _Scaled, k, g3):
+def _verify(p: Scaled, k, g3):
     """Closed loop (scaled coordinates) stable with norm <= g3 (1 + 1e-3); else raise."""
     ak, bk, ck, dk = k
     a0 = np.block([[p.a + p.b2 @ dk @ p.c2, p.b2 @ ck], [bk @ p.c2, ak]])
@@ -544,7 +417,8 @@ def hinf_lmi_synthesis(
     -------
     LmiHinfSolution
         ``gamma`` is the LMI optimum; the controller's own certified level is
-        ``gamma_k`` (about ``gamma * (1 + 2e-4)``).
+        ``gamma_k`` (``gamma (1 + 2e-4)`` on regular plants, larger on singular
+        ones whose near-optimal controllers have very large gains).
 
     Raises
     ------
@@ -562,14 +436,15 @@ def hinf_lmi_synthesis(
     --------
     >>> import numpy as np
     >>> a, b = np.array([[-1.0]]), np.array([[1.0, 1.0]])
-    >>> c, d = np.array([[1.0], [1.0]]), np.array([[0.0, 1.0], [1.0, 0.0]])
+    >>> c = np.array([[1.0], [0.0], [1.0]])  # z = [x; u], y = x + w
+    >>> d = np.array([[0.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
     >>> sol = hinf_lmi_synthesis(a, b, c, d, 1, 1)
-    >>> bool(abs(sol.gamma - (np.sqrt(2) - 1)) < 1e-4)
-    True
+    >>> round(sol.gamma, 4), sol.dk.shape  # optimum 1/sqrt(2)
+    (0.7071, (1, 1))
     """
     t0 = time.perf_counter()
     cp = _cvxpy()
-    a, b, c, d = _check(a, b, c, d, nmeas, ncont)
+    a, b, c, d = check_plant(a, b, c, d, nmeas, ncont)
     if not (isinstance(tol, int | float) and np.isfinite(tol) and 0 < tol < 1e-2):
         raise MuarcInputError(f"tol must be a float in (0, 1e-2), got {tol!r}")
     solver = _pick_solver(cp, solver)
@@ -578,7 +453,7 @@ def hinf_lmi_synthesis(
     d22 = d[nz:, nw:].copy()
     d0 = d.copy()
     d0[nz:, nw:] = 0.0
-    p = _scale(a, b, c, d0, nmeas, ncont)
+    p = scale_plant(a, b, c, d0, nmeas, ncont)
     gmax = None
     if gamma_max is not None:
         if not (isinstance(gamma_max, int | float) and np.isfinite(gamma_max) and gamma_max > 0):
@@ -587,7 +462,7 @@ def hinf_lmi_synthesis(
     g_opt, r1, s1, st1 = _step1(cp, p, solver, tol, gmax)
     # second pass in coordinates where R ~ I (wide-band problems: the first solve stops
     # early when eig(R) spans many decades); kept only if it improves gamma
-    p2 = _recoordinate(p, r1)
+    p2 = recoordinate(p, r1)
     if p2 is not None:
         try:
             g2, r2_, s2_, st2_ = _step1(cp, p2, solver, tol, gmax)
@@ -654,7 +529,7 @@ def hinf_lmi_synthesis(
         bk = bk @ (np.eye(nmeas) - d22 @ ei @ dk)
         ck, dk = ei @ ck, ei @ dk
     return LmiHinfSolution(
-        gamma=g_opt / p.gscale,
+        gamma=float(g_opt / p.gscale),
         ak=ak,
         bk=bk,
         ck=ck,
@@ -662,5 +537,5 @@ def hinf_lmi_synthesis(
         status=_worst(st1, st2, st3),
         solver=solver,
         time_s=time.perf_counter() - t0,
-        gamma_k=g3 / p.gscale,
+        gamma_k=float(g3 / p.gscale),
     )
