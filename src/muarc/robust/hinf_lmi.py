@@ -80,6 +80,7 @@ __all__ = ["LmiHinfSolution", "LmiUnavailableError", "hinf_lmi_synthesis"]
 
 _BACKOFFS = (2e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0, 1e2, 1e3, 1e4, 1e5, 1e6)  # step 2 tries
 _GAMMA_FLOOR = 1e-6  # scaled data are O(1): a smaller optimum is treated as this
+_PASSES = 4  # re-coordinated step-1 solves at most
 _TAUS = (1e-2, 1e-3, 1e-4)  # coupling margins tried in the joint solve
 _HAT_BOUND = 1e4  # ||(Ah, Bh, Ch, Dh)|| <= factor * max(1, ||R||, ||S||) in step 3
 _RHO_FACTOR = 3.0  # R, S <= factor * (size of the step-1 solution) in step 2
@@ -460,16 +461,20 @@ def hinf_lmi_synthesis(
             raise MuarcInputError(f"gamma_max must be a finite float > 0, got {gamma_max!r}")
         gmax = float(gamma_max) * p.gscale
     g_opt, r1, s1, st1 = _step1(cp, p, solver, tol, gmax)
-    # second pass in coordinates where R ~ I (wide-band problems: the first solve stops
-    # early when eig(R) spans many decades); kept only if it improves gamma
-    p2 = recoordinate(p, r1)
-    if p2 is not None:
+    # further passes in coordinates where eig(R) is compressed (wide-band problems: the
+    # solve stops early when eig(R) spans many decades); the best optimum is kept
+    cur = (p, r1)
+    for _ in range(_PASSES):
+        q = recoordinate(*cur)
+        if q is None:
+            break
         try:
-            g2, r2_, s2_, st2_ = _step1(cp, p2, solver, tol, gmax)
+            g2, r2_, s2_, st2_ = _step1(cp, q, solver, tol, gmax)
         except (HinfNumericalError, HinfInfeasibleError):
-            g2 = np.inf
+            break
+        cur = (q, r2_)
         if g2 < g_opt:
-            p, g_opt, r1, s1, st1 = p2, g2, r2_, s2_, st2_
+            p, g_opt, r1, s1, st1 = q, g2, r2_, s2_, st2_
     # rescale z so that the optimum is ~1: margins and tolerances are then relative
     zs = 1.0 / max(g_opt, _GAMMA_FLOOR)
     p.c1, p.d11, p.d12 = p.c1 * zs, p.d11 * zs, p.d12 * zs
