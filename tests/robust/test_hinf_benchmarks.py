@@ -2,11 +2,12 @@
 
 For each problem: the returned loop ``Fl(P, K)`` (formed here with numpy) is
 internally stable and its H-infinity norm (SLICOT AB13DD via control.linfnorm)
-is <= gamma (1 + 1e-3), and gamma is within 1 % of the reference: the printed
-value of the source where there is one (its rounding is looser than 1 % only
-for none of these), else the LMI optimum of ``muarc.robust.hinf_lmi``
-(Gahinet & Apkarian 1994, CLARABEL, tol 1e-7) recorded in ``GAMMA_LMI`` below
-by ``benchmarks/bench_hinf_suite.py``.
+is <= gamma (1 + 1e-3), and gamma is within 1 % of the reference: the value
+printed by the source where there is one (Skogestad & Postlethwaite, 3
+significant digits: rounding <= 0.4 %), else the LMI optimum of
+``muarc.robust.hinf_lmi`` (Gahinet & Apkarian 1994; CLARABEL, tol 1e-7; step 1
+of the kernel, which agrees with SLICOT SB10AD within 5e-4 on the regular
+problems here) recorded in ``GAMMA_LMI`` below.
 
 This is the acceptance test of the hinfsyn rewrite of issue #10: it is expected
 to fail on the hinfsyn of that time for the singular problems (refused with
@@ -39,12 +40,13 @@ GAMMA_LMI = {
     "NN13": 10.185,
     "NN14": 9.4315,
     "EB1": 3.1041,
-    "SGC97_EX7": None,
-    "ISSUE10_AUGW": 1.3480,
+    "EB3": 1.7976,
+    "SGC97_EX7": 9.5082,
+    "ISSUE10_AUGW": 1.3479,
     "HE2": 2.4183,
     "NN17": 2.6372,
     "AC17": 6.6124,
-    "DIS2": None,
+    "DIS2": 0.94747,
 }
 
 FAST = [
