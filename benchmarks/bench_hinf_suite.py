@@ -6,8 +6,9 @@ For every problem of ``benchmarks/data/hinf_problems.json``: SLICOT runs in a
 subprocess with a timeout (python-control starts SB10AD at gamma = 1e100 and
 may run for minutes); muarc's hinfsyn and the LMI kernel run in this process.
 Every returned loop ``Fl(P, K)`` is checked here, with numpy (lower LFT) and
-SLICOT AB13DD (``control.linfnorm``): internally stable? norm <= gamma (1 + 1e-3)?  A method's *certified* value is its achieved norm when
-its loop is stable, otherwise it has failed.
+SLICOT AB13DD (``control.linfnorm``): internally stable? norm <= gamma (1 + 1e-3)?
+A method's *certified* value is its achieved norm when its loop is stable,
+otherwise it has failed.
 
 Counts (muarc default method against the best certified reference among SLICOT's
 loop, the LMI loop and a published value):
