@@ -85,6 +85,7 @@ def test_scalar_plant_known_optimum():
     assert mre < 0 and nrm <= sol.gamma * (1 + 1e-3)
 
 
+@pytest.mark.slow
 def test_d22_nonzero_is_handled_by_loop_transformation():
     pr = _problem("AC4")
     a, b, c, d = (x.copy() for x in pr.arrays)

@@ -67,6 +67,7 @@ controller is for the ORIGINAL plant, ``u = K y``.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -177,7 +178,9 @@ def _solve(cp, prob, solver, tol):
     elif solver == "SCS":
         kw = {"eps": max(tol, 1e-9), "max_iters": 200000}
     try:
-        prob.solve(solver=solver, **kw)
+        with warnings.catch_warnings():  # "solution may be inaccurate": in the status
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=solver, **kw)
     except cp.error.SolverError as exc:
         raise HinfNumericalError(f"cvxpy solver {solver} failed: {exc}") from exc
     return prob.status
