@@ -146,13 +146,94 @@ def _fmt(x, w=10):
     return f"{x:{w}.5g}" if isinstance(x, float) and np.isfinite(x) else f"{'-':>{w}s}"
 
 
+def _verdict(tags, gamma_published, res):
+    """(reference, verdict) of muarc's result against SLICOT's/LMI loops and the source."""
+    mu = res["muarc"]
+    mu_ok = (
+        _valid(mu) is not None
+        and mu["gamma"] is not None
+        and mu["achieved"] <= mu["gamma"] * (1 + REL)
+    )
+    refs = [v for v in (_valid(res.get("slicot", {})), _valid(res.get("lmi", {}))) if v]
+    if gamma_published is not None:
+        refs.append(gamma_published)
+    ref = min(refs) if refs else None
+    impossible = {"not_stabilisable", "not_detectable"} & set(tags)
+    if impossible and _valid(mu) is None:
+        verdict = f"impossible ({', '.join(sorted(impossible))}): " + str(mu.get("error"))
+    elif _valid(mu) is None:
+        verdict = "FAILED" + (f" ({mu['error']})" if mu.get("error") else " (unstable)")
+    elif not mu_ok:
+        verdict = f"INVALID (loop {mu['achieved']:.5g} > gamma {mu['gamma']:.5g})"
+    elif ref is None:
+        verdict = "solved (no reference)"
+    else:
+        rel = mu["achieved"] / ref - 1.0
+        verdict = "agree" if abs(rel) <= REL else "better" if rel < 0 else "worse"
+        verdict += f" ({rel:+.2e})"
+    return ref, verdict
+
+
+def _summary(rows, kinds):
+    n = len(rows)
+    cnt = {
+        v: sum(r["verdict"].startswith(v) for r in rows)
+        for v in ("agree", "better", "worse", "FAILED", "INVALID", "solved", "impossible")
+    }
+    solved = n - cnt["FAILED"] - cnt["INVALID"] - cnt["impossible"]
+    print()
+    print(
+        f"problems {n} ({cnt['impossible']} not stabilisable/detectable: a clear error is "
+        f"right): solved {solved} / agree within 0.1 % {cnt['agree']} / better "
+        f"{cnt['better']} / worse {cnt['worse']} / failed {cnt['FAILED']} / invalid loop "
+        f"{cnt['INVALID']} / solved, no reference {cnt['solved']}"
+    )
+    for k in kinds[1:]:
+        bad = [
+            r["name"]
+            for r in rows
+            if r[f"{k}_gamma"] is not None
+            and r[f"{k}_achieved"] is not None
+            and not r[f"{k}_achieved"] <= r[f"{k}_gamma"] * (1 + REL)
+        ]
+        err = sum(1 for r in rows if r[f"{k}_error"])
+        print(
+            f"{k}: no answer on {err}; loop above its own gamma (1+1e-3) or unstable on "
+            f"{len(bad)}: {' '.join(bad)}"
+        )
+    ratios = [
+        r["slicot_time_s"] / r["muarc_time_s"]
+        for r in rows
+        if "regular" in r["tags"] and r.get("slicot_time_s") and r.get("muarc_time_s")
+    ]
+    if ratios:
+        print(
+            f"speed ratio SLICOT/muarc (regular problems, n = {len(ratios)}): median "
+            f"{statistics.median(ratios):.2f}"
+        )
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", nargs="*", default=None, help="problem names")
     ap.add_argument("--timeout", type=float, default=60.0, help="seconds per method run")
     ap.add_argument("--skip-lmi", action="store_true")
     ap.add_argument("--skip-slicot", action="store_true")
+    ap.add_argument(
+        "--summary", action="store_true", help="recount bench_hinf_suite.json (no runs)"
+    )
     args = ap.parse_args(argv)
+    if args.summary:
+        rows = json.loads((HERE / "bench_hinf_suite.json").read_text())
+        tags = {p.name: p.tags for p in load_problems()}
+        kinds = [k for k in ("muarc", "slicot", "lmi") if f"{k}_gamma" in rows[0]]
+        for r in rows:
+            r["tags"] = list(tags.get(r["name"], r["tags"]))
+            res = {k: {f: r[f"{k}_{f}"] for f in ("gamma", "achieved", "error")} for k in kinds}
+            r["reference"], r["verdict"] = _verdict(r["tags"], r["gamma_published"], res)
+            print(f"{r['name']:13s} {r['verdict']}")
+        _summary(rows, kinds)
+        return
     probs = load_problems(args.only)
     kinds = (
         ["muarc"] + ([] if args.skip_slicot else ["slicot"]) + ([] if args.skip_lmi else ["lmi"])
@@ -172,26 +253,8 @@ def main(argv=None):
             k: run_one(k, pr.name, args.timeout) if k == "slicot" else _compute(k, pr.name)
             for k in kinds
         }
+        ref, verdict = _verdict(pr.tags, pr.gamma_published, res)
         mu = res["muarc"]
-        mu_ok = (
-            _valid(mu) is not None
-            and mu["gamma"] is not None
-            and mu["achieved"] <= mu["gamma"] * (1 + REL)
-        )
-        refs = [v for v in (_valid(res.get("slicot", {})), _valid(res.get("lmi", {}))) if v]
-        if pr.gamma_published is not None:
-            refs.append(pr.gamma_published)
-        ref = min(refs) if refs else None
-        if _valid(mu) is None:
-            verdict = "FAILED" + (f" ({mu['error']})" if mu.get("error") else " (unstable)")
-        elif not mu_ok:
-            verdict = f"INVALID (loop {mu['achieved']:.5g} > gamma {mu['gamma']:.5g})"
-        elif ref is None:
-            verdict = "solved (no reference)"
-        else:
-            rel = mu["achieved"] / ref - 1.0
-            verdict = "agree" if abs(rel) <= REL else "better" if rel < 0 else "worse"
-            verdict += f" ({rel:+.2e})"
         row = {
             "name": pr.name,
             "n": int(pr.a.shape[0]),
@@ -219,41 +282,7 @@ def main(argv=None):
             f"{(lm.get('time_s') or float('nan')):5.1f} | {verdict}",
             flush=True,
         )
-    n = len(rows)
-    cnt = {
-        v: sum(r["verdict"].startswith(v) for r in rows)
-        for v in ("agree", "better", "worse", "FAILED", "INVALID", "solved")
-    }
-    solved = n - cnt["FAILED"] - cnt["INVALID"]
-    print()
-    print(
-        f"problems {n}: solved {solved} / agree within 0.1 % {cnt['agree']} / better "
-        f"{cnt['better']} / worse {cnt['worse']} / failed {cnt['FAILED']} / invalid loop "
-        f"{cnt['INVALID']} / no reference {cnt['solved']}"
-    )
-    for k in kinds[1:]:
-        bad = [
-            r["name"]
-            for r in rows
-            if r[f"{k}_gamma"] is not None
-            and r[f"{k}_achieved"] is not None
-            and not r[f"{k}_achieved"] <= r[f"{k}_gamma"] * (1 + REL)
-        ]
-        err = sum(1 for r in rows if r[f"{k}_error"])
-        print(
-            f"{k}: no answer on {err}; loop above its own gamma (1+1e-3) or unstable on "
-            f"{len(bad)}: {' '.join(bad)}"
-        )
-    ratios = [
-        r["slicot_time_s"] / r["muarc_time_s"]
-        for r in rows
-        if "regular" in r["tags"] and r.get("slicot_time_s") and r.get("muarc_time_s")
-    ]
-    if ratios:
-        print(
-            f"speed ratio SLICOT/muarc (regular problems, n = {len(ratios)}): median "
-            f"{statistics.median(ratios):.2f}"
-        )
+    _summary(rows, kinds)
     if args.only is None:
         (HERE / "bench_hinf_suite.json").write_text(json.dumps(rows, indent=1) + "\n")
         with open(HERE / "bench_hinf_suite.csv", "w", newline="") as f:

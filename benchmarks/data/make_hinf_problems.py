@@ -110,6 +110,17 @@ def auto_tags(a, b, c, d, nmeas, ncont):
     ev = np.linalg.eigvals(a)
     if np.any(np.abs(ev.real) <= 1e-6 * np.maximum(1.0, np.abs(ev))):
         tags.append("jw_pole")
+    # PBH tests on the closed right half-plane: a genuinely impossible problem
+    b2, c2 = b[:, nw:], c[nz:]
+    n = a.shape[0]
+    for lam in ev[ev.real >= -1e-9 * max(1.0, np.abs(ev).max())]:
+        if np.linalg.matrix_rank(np.hstack([a - lam * eye(n), b2]), 1e-9) < n:
+            tags.append("not_stabilisable")
+            break
+    for lam in ev[ev.real >= -1e-9 * max(1.0, np.abs(ev).max())]:
+        if np.linalg.matrix_rank(np.vstack([a - lam * eye(n), c2]), 1e-9) < n:
+            tags.append("not_detectable")
+            break
     return tags
 
 
