@@ -233,6 +233,7 @@ def main(argv=None):
             r["reference"], r["verdict"] = _verdict(r["tags"], r["gamma_published"], res)
             print(f"{r['name']:13s} {r['verdict']}")
         _summary(rows, kinds)
+        _write(rows)
         return
     probs = load_problems(args.only)
     kinds = (
@@ -284,12 +285,16 @@ def main(argv=None):
         )
     _summary(rows, kinds)
     if args.only is None:
-        (HERE / "bench_hinf_suite.json").write_text(json.dumps(rows, indent=1) + "\n")
-        with open(HERE / "bench_hinf_suite.csv", "w", newline="") as f:
-            w = csv.DictWriter(f, fieldnames=list(rows[0]))
-            w.writeheader()
-            for r in rows:
-                w.writerow({**r, "tags": " ".join(r["tags"])})
+        _write(rows)
+
+
+def _write(rows):
+    (HERE / "bench_hinf_suite.json").write_text(json.dumps(rows, indent=1) + "\n")
+    with open(HERE / "bench_hinf_suite.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        for r in rows:
+            w.writerow({**r, "tags": " ".join(r["tags"])})
 
 
 if __name__ == "__main__":
