@@ -66,10 +66,10 @@ def _compute(kind, name):
         "error": None,
     }
     try:
-        t0 = time.perf_counter()
         if kind == "muarc":
-            from muarc.robust import hinfsyn
+            from muarc.robust import hinfsyn  # imported before the clock starts
 
+            t0 = time.perf_counter()
             r = hinfsyn(prob.sys, prob.nmeas, prob.ncont)
             out["time_s"] = time.perf_counter() - t0
             out["gamma"] = float(r.gamma)
@@ -77,6 +77,7 @@ def _compute(kind, name):
             kk = ct.ss(r.K)
             k = (np.asarray(kk.A), np.asarray(kk.B), np.asarray(kk.C), np.asarray(kk.D))
         elif kind == "slicot":
+            t0 = time.perf_counter()
             kk, _, g, _ = ct.hinfsyn(prob.sys, prob.nmeas, prob.ncont)
             out["time_s"] = time.perf_counter() - t0
             out["gamma"] = float(g)
@@ -84,6 +85,7 @@ def _compute(kind, name):
         else:
             from muarc.robust.hinf_lmi import hinf_lmi_synthesis
 
+            t0 = time.perf_counter()
             s = hinf_lmi_synthesis(*prob.arrays, prob.nmeas, prob.ncont)
             out["time_s"] = time.perf_counter() - t0
             out["gamma"] = float(s.gamma)

@@ -206,8 +206,9 @@ def _slycot_floor(arrays, ny, nu, g):
 
 
 def test_fast_path_and_slycot_disagreement_is_reported(monkeypatch):
-    # a fixed-gamma solver that rejects every level below 2x the optimum: the
-    # SLICOT cross-check at the bracket's infeasible end finds the better loop
+    # a fixed-gamma solver that rejects every level below 2x the optimum: its loop at
+    # the bracket reaches less than the rejected levels, so the search is redone with
+    # SLICOT SB10FD behind the own test and finds the optimum
     import importlib
 
     H = importlib.import_module("muarc.robust.hinf_solve")
@@ -228,4 +229,19 @@ def test_fast_path_and_slycot_disagreement_is_reported(monkeypatch):
     r = hinfsyn(P, 1, 1)
     _check(r)
     assert r.gamma == pytest.approx(g_opt, rel=2e-3)
-    assert any("SLICOT" in n or "unshifted plant's test certifies" in n for n in r.notes)
+    # the notes say that the fast path's verdicts were overruled and by what
+    assert any("with both solvers" in n for n in r.notes)
+
+
+@pytest.mark.parametrize("name", ["EB3", "EB4"])
+def test_beam_problems_gamma_is_the_loops(name):
+    # issue #10: on these COMPleib beam problems (Leibfritz 2004, benchmarks/data) the
+    # jw-shifted design returned gamma 1.785 with loop 1.801 (EB3) and gamma 1.763 with
+    # loop 3.80 (EB4); with shift=0 both gave a valid 1.79737 (printed in the issue).
+    # LMI optimum (muarc.robust.hinf_lmi, CLARABEL): 1.7976 / 1.7973
+    from tests.robust.test_hinf_benchmarks import hinf_problems
+
+    pr = hinf_problems.load_problems([name])[0]
+    r = hinfsyn(pr.sys, pr.nmeas, pr.ncont)
+    _check(r)
+    assert r.gamma == pytest.approx(1.79737, rel=1e-3)

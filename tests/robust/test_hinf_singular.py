@@ -67,7 +67,11 @@ def test_no_control_weight_mixed_sensitivity():
 def test_jw_zero_problems_solved(make, g_lmi):
     r = hinfsyn(make(), 1, 1)
     _check(r)
-    assert r.status == "regularized"
+    # the regularised design is always computed; a direct (jw-shifted) attempt on the
+    # nearly singular plant is kept when its certified level is lower (at 2 rad/s:
+    # 2.12138 against 2.12158 regularised)
+    assert r.diagnostics["regularization"]["steps"]
+    assert r.status in ("regularized", "suboptimal")
     assert g_lmi * (1 - 1e-3) <= r.gamma <= g_lmi * 1.01
 
 

@@ -15,9 +15,11 @@ from muarc.robust.errors import (
     RobustError,
 )
 from muarc.robust.genplant import lft
+from muarc.robust.hinf_riccati import prepare_problem
 from muarc.robust.hinfsyn import hinf_fixed_gamma, hinfsyn
 from muarc.robust.norms import hinfnorm
 from muarc.robust.paper_problem import paper_generalized_plant
+from muarc.robust.plant_check import as_generalized_plant
 
 
 def _plant(seed, n=4, nw=2, nz=2, d11=True):
@@ -120,11 +122,18 @@ def test_paper_plant_units_independent_and_shift():
     assert r_um.gamma == pytest.approx(r_m.gamma, rel=1e-6)
     # SPEC section 4: the printed weights give a floor of gamma = 100 (|wu(0) wd(0)|)
     assert 100.0 < r_um.gamma < 100.0 * (1 + 1e-3)
-    # integrator of G1 shifted by 1e-3 x smallest nonzero |pole| (wd pole at 20 rad/s)
-    assert r_um.shift == pytest.approx(0.02, rel=1e-6)
-    assert len(r_um.diagnostics["shifted_poles"]) == 1
-    r0 = hinfsyn(paper_generalized_plant(units="um"), shift=0.0)
-    assert r0.shift == 0.0
+    # default: the unshifted plant first (the integrator of G1 is stabilisable and
+    # detectable); its bracket closes, so no jw-shifted design is used
+    assert r_um.shift == 0.0 and r_um.status == "optimal"
+    assert len(r_um.diagnostics["shifted_poles"]) == 0
+    # the automatic shift rule of the fallback: the integrator moved by 1e-3 x the
+    # smallest nonzero |pole| (wd pole at 20 rad/s)
+    pd = as_generalized_plant(paper_generalized_plant(units="um"), None, None)
+    pr = prepare_problem(pd.arrays, pd.nmeas, pd.ncont, None, True)
+    assert pr.shift == pytest.approx(0.02, rel=1e-6)
+    assert len(pr.shifted) == 1
+    r0 = hinfsyn(paper_generalized_plant(units="um"), shift=0.02)
+    assert r0.shift == pytest.approx(0.02, rel=1e-6)
     assert r0.gamma == pytest.approx(r_um.gamma, rel=1e-3)
     for r in (r_um, r_m, r0):
         assert r.diagnostics["cl_max_real_pole"] < 0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import control as ct
 import numpy as np
 import pytest
@@ -237,6 +239,7 @@ def interconnect_rp_plant():
     return ct.ss(P.A, P.B, P.C, P.D)
 
 
+@pytest.mark.slow
 def test_interconnect_rp_problem_dk_improves():
     res = musyn(interconnect_rp_plant(), 1, 1, BLK, OMEGA, max_iter=6)
     assert res.status != "kstep_failed"
@@ -245,7 +248,7 @@ def test_interconnect_rp_problem_dk_improves():
     assert res.mu_peak < 1.6  # main: 3.009
     # the corrected K-step never does worse on the grid than the previous controller
     # with the new D: mu_k <= fitted-D peak of iteration k-1
-    for prev, cur in zip(h[:-1], h[1:], strict=False):
+    for prev, cur in itertools.pairwise(h):
         assert cur.mu_peak <= prev.fit_peak * (1 + 1e-6)
     assert res.mu_peak == min(x.mu_peak for x in h)
 
@@ -266,10 +269,8 @@ def test_distillation_optimal_d_scale_gives_published_mu():
     left = ct.append(ct.ss(d), ct.ss(d), eye, eye)
     right = ct.append(ct.ss(1 / d), ct.ss(1 / d), eye, eye)
     r = hinfsyn(ct.series(right, P, left), 2, 2)
-    M = closed_loop_response(
-        freqresp_arrays(P.A, P.B, P.C, P.D, OMEGA), freqresp_arrays(r.K.A, r.K.B, r.K.C, r.K.D, OMEGA),
-        2, 2,
-    )  # fmt: skip
+    p_resp = freqresp_arrays(P.A, P.B, P.C, P.D, OMEGA)
+    M = closed_loop_response(p_resp, freqresp_arrays(r.K.A, r.K.B, r.K.C, r.K.D, OMEGA), 2, 2)
     mu = float(np.max(mussv(M, [[1, 1], [1, 1], [2, 2]], lower=False).upper))
     assert mu == pytest.approx(0.9740, abs=5e-4)
     assert mu < 1.0  # robust performance achieved

@@ -87,10 +87,21 @@ def solver(pr: HinfProblem, method: str):
 # ---------------------------------------------------------------------------
 # regular problems
 # ---------------------------------------------------------------------------
-def _cand_from(out: SearchOutcome, pr: HinfProblem, gamma_tol: float, notes) -> Candidate:
+def _tests_were_wrong(out: SearchOutcome, gamma_tol: float, floor: float) -> bool:
+    """The loop reaches less than a level the fixed-gamma tests rejected (``lo`` at the
+    resolution floor is no rejection: the floor is a limit, not a test)."""
+    return (
+        out.cert.stable
+        and out.lo > floor * (1 + 1e-9)
+        and out.cert.achieved < out.lo * (1 - gamma_tol)
+    )
+
+
+def _cand_from(out: SearchOutcome, pr: HinfProblem, gamma_tol: float, notes,
+               floor: float = 0.0) -> Candidate:  # fmt: skip
     status = "optimal" if out.good(gamma_tol) else "suboptimal"
     level = out.level
-    if out.cert.stable and out.cert.achieved < out.lo * (1 - gamma_tol):
+    if _tests_were_wrong(out, gamma_tol, floor):
         # the returned loop itself reaches a level the fixed-gamma tests rejected: those
         # verdicts were false; the loop's own norm is the certified level
         notes.append(
@@ -113,7 +124,27 @@ def _search(pr, method, orig, ny, nu, gamma_tol, gmin, gmax, history, notes, wal
         floor=1e-9 * s11, walk=walk, max_up=max_up,
     )  # fmt: skip
     notes.extend(out.notes)
-    c = _cand_from(out, pr, gamma_tol, notes)
+    if method != "both" and _tests_were_wrong(out, gamma_tol, 1e-9 * s11):
+        # the returned loop reaches a level the fixed-gamma tests rejected: those verdicts
+        # were false, so the bracket is not one; search again below that loop's norm with
+        # both solvers (own test, then SLICOT SB10FD)
+        g0 = out.cert.achieved * (1 + 10 * gamma_tol)
+        notes.append(
+            f"{method}: the tests rejected gamma = {out.lo:.6g} but the loop at {out.hi:.6g} "
+            f"reaches {out.cert.achieved:.6g}; searched again below {g0:.6g} with both solvers"
+        )
+        try:
+            out2 = gamma_search(
+                solver(pr, "both"), orig, ny, nu, name="both", lo=max(pr.parrott, gmin or 0.0),
+                gamma_max=g0, gamma_tol=gamma_tol, verify_norm=True, history=history,
+                floor=1e-9 * s11, walk=1.0 + max(50 * gamma_tol, 0.05), max_up=max_up,
+            )  # fmt: skip
+            notes.extend(out2.notes)
+            if out2.level < out.level:
+                out = out2
+        except _NUMERIC:
+            pass
+    c = _cand_from(out, pr, gamma_tol, notes, 1e-9 * s11)
     c.floor = 1e-9 * s11
     return c
 

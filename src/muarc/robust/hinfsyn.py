@@ -248,8 +248,10 @@ def hinfsyn(
         if defects and cand is None:
             cand = regularized_solve(orig, ny, nu, defects, method, shift, balance, gamma_tol,
                                      gmin, gmax, history, notes, diag)  # fmt: skip
-            if attempt is not None and attempt.cert.stable and (
-                cand is None or attempt.level < cand.level
+            if (
+                attempt is not None
+                and attempt.cert.stable
+                and (cand is None or attempt.level < cand.level)
             ):
                 notes.append(
                     f"kept the direct attempt (level {attempt.level:.6g}) over the "

@@ -457,14 +457,16 @@ def musyn(
             cands = _hinf_candidates(p_scaled, nmeas, ncont, gamma_tol, bound)
         else:
             cands = [_call_synthesis(synthesis, p_scaled, nmeas, ncont)]
+        kstep_empty = not cands
         if last_k is not None and d_fit is not None and bound is not None:
             # the previous controller reaches ~bound on this D: a K-step that does
             # worse on the grid is not taken (D-K then stops on its best iterate)
             cands.append((last_k, float(bound)))
         picked = _pick_controller(cands, p_resp, omega, bs, d_fit, nmeas, ncont, sys)
-        if picked is None and d_fit is not None and last_fit is not None:
+        if (picked is None or kstep_empty) and d_fit is not None and last_fit is not None:
             # numerically hard D-scaled plant (e.g. a fitted zero far above the grid
             # next to a slow pole): lower D orders fitted to the same mu-step data
+            # (also when only the previous controller is left as a candidate)
             dsc_prev, w_prev, m_prev = last_fit
             for order in range(max(d_fit.orders) - 1, -1, -1):
                 d_try = fit_d_scales(omega, dsc_prev, bs, order, weights=w_prev, M=m_prev)
@@ -474,8 +476,9 @@ def musyn(
                     cands = _hinf_candidates(p_try, nmeas, ncont, gamma_tol)
                 else:
                     cands = [_call_synthesis(synthesis, p_try, nmeas, ncont)]
-                picked = _pick_controller(cands, p_resp, omega, bs, d_try, nmeas, ncont, sys)
-                if picked is not None:
+                got = _pick_controller(cands, p_resp, omega, bs, d_try, nmeas, ncont, sys)
+                if got is not None:
+                    picked = got
                     notes.append(
                         f"iteration {it}: K-step failed with D order {max(d_fit.orders)}; "
                         f"D refitted with order {order}"
