@@ -177,3 +177,17 @@ def test_lmi_real_module_if_present():
     r = hinfsyn(state_feedback_plant(-1.0), 1, 1, method="lmi")
     _check(r)
     assert r.gamma == pytest.approx(1 / np.sqrt(2.0), rel=1e-2)
+
+
+def test_near_optimal_singular_loop_norm_is_the_larger_ab13dd_value():
+    # COMPleib AC7 (benchmarks/data; D21 = 0): the eps = 1e-6 step's controller (gains
+    # ~1e9) gave a loop whose AB13DD norm was 0.037870 without state equilibration and
+    # 0.043483 with it (control.linfnorm), and hinfsyn returned gamma 0.03787 < 0.04348.
+    # The certificate now keeps the larger value, so that step loses to eps = 1e-5.
+    # LMI optimum (muarc.robust.hinf_lmi, CLARABEL): 0.037924, its own loop 0.041635
+    from tests.robust.test_hinf_benchmarks import hinf_problems
+
+    pr = hinf_problems.load_problems(["AC7"])[0]
+    r = hinfsyn(pr.sys, pr.nmeas, pr.ncont)
+    _check(r)
+    assert r.gamma <= 0.037924 * 1.01

@@ -46,11 +46,11 @@ def sigma_max(a, b, c, d, w: float) -> float:
     return float(np.linalg.norm(g, 2)) if g.size else 0.0
 
 
-def _ab13dd(a, b, c, d, dico="C"):
+def _ab13dd(a, b, c, d, dico="C", equil="N", tol=1e-10):
     from slycot import ab13dd
 
     n = a.shape[0]
-    g, f = ab13dd(dico, "I", "N", "D", n, b.shape[1], c.shape[0], a, np.eye(n), b, c, d)
+    g, f = ab13dd(dico, "I", equil, "D", n, b.shape[1], c.shape[0], a, np.eye(n), b, c, d, tol)
     return float(g), float(f)
 
 
@@ -77,6 +77,12 @@ def hinfnorm_arrays(a, b, c, d, *, stable: bool | None = None, rtol: float = 1e-
         i = int(np.argmax(vals))
         if vals[i] > lb:
             lb, wpk = vals[i], cand[i]
+    try:  # the gain at s = 0 is a lower bound AB13DD can miss on slow, stiff loops
+        s0 = sigma_max(a, b, c, d, 0.0)
+        if np.isfinite(s0) and s0 > lb:
+            lb, wpk = s0, 0.0
+    except np.linalg.LinAlgError:
+        pass
     if lb == 0.0:
         return 0.0, 0.0
     m, p = b.shape[1], c.shape[0]
