@@ -179,11 +179,11 @@ def test_lmi_real_module_if_present():
     assert r.gamma == pytest.approx(1 / np.sqrt(2.0), rel=1e-2)
 
 
-def test_near_optimal_singular_loop_norm_is_the_larger_ab13dd_value():
+def test_near_optimal_singular_loop_badly_conditioned_step_not_taken():
     # COMPleib AC7 (benchmarks/data; D21 = 0): the eps = 1e-6 step's controller (gains
     # ~1e9) gave a loop whose AB13DD norm was 0.037870 without state equilibration and
     # 0.043483 with it (control.linfnorm), and hinfsyn returned gamma 0.03787 < 0.04348.
-    # The certificate now keeps the larger value, so that step loses to eps = 1e-5.
+    # A step whose loop's norm evaluations differ by > 1e-4 now gets the larger one.
     # LMI optimum (muarc.robust.hinf_lmi, CLARABEL): 0.037924, its own loop 0.041635
     from tests.robust.test_hinf_benchmarks import hinf_problems
 
@@ -191,3 +191,4 @@ def test_near_optimal_singular_loop_norm_is_the_larger_ab13dd_value():
     r = hinfsyn(pr.sys, pr.nmeas, pr.ncont)
     _check(r)
     assert r.gamma <= 0.037924 * 1.01
+    assert any("loop badly conditioned" in n for n in r.notes)

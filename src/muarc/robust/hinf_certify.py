@@ -4,9 +4,9 @@ A gamma is only reported after the closed loop ``Fl(P, K)`` on the *original*
 plant (not balanced, not jw-shifted, not regularised) has been checked:
 internally stable (every eigenvalue of its A-matrix in Re < 0) and its H-inf
 norm, computed independently of the synthesis by SLICOT AB13DD
-(Bruinsma & Steinbuch 1990 two-step algorithm; twice, without and with state
-equilibration, the larger value kept, plus the gain at s = 0), at most
-``gamma (1 + tol)``.
+(Bruinsma & Steinbuch 1990 two-step algorithm, plus the gain at s = 0), at
+most ``gamma (1 + tol)``; a second AB13DD evaluation with state equilibration
+measures how well the loop's norm is known (``spread``).
 Numpy in, numpy out.
 """
 
@@ -104,16 +104,16 @@ def certify_loop(p_arrays, kk, ny: int, nu: int) -> LoopCertificate:
         spread = abs(nrm - at_peak) / nrm if nrm > 0 else 0.0
     except np.linalg.LinAlgError:
         spread = np.inf
-    # second opinion: AB13DD with state equilibration and tolerance 1e-10, as called by
-    # control.linfnorm.  On badly conditioned loops (e.g. the near-optimal controllers
-    # of singular problems, gains ~1e9) the two evaluations disagree; the larger one is
-    # kept, so a gamma is never below either (its disagreement goes into ``spread``)
+    # second opinion: AB13DD with state equilibration, as control.linfnorm calls it.  On
+    # badly conditioned loops (e.g. the near-optimal controllers of singular problems,
+    # gains ~1e9) the two disagree (on the cases seen, the equilibrated one was the
+    # outlier against direct evaluations); the disagreement goes into ``spread``
     try:
-        g2, f2 = _ab13dd(*cl, equil="S", tol=1e-10)
-    except Exception:  # SLICOT failure: the first evaluation stands
-        g2, f2 = nrm, w
+        g2, _ = _ab13dd(*cl, equil="S", tol=1e-10)
+    except Exception:  # SLICOT failure: no second opinion
+        g2 = nrm
     if np.isfinite(g2) and nrm > 0:
         spread = max(spread, abs(g2 - nrm) / max(g2, nrm))
-        if g2 > nrm:
-            nrm, w = g2, (abs(f2) if np.isfinite(f2) else np.inf)
+    elif not np.isfinite(g2):
+        spread = np.inf
     return LoopCertificate(True, mre, float(nrm), float(w), cl, float(spread))

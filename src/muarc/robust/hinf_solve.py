@@ -28,6 +28,7 @@ from muarc.robust.hinf_riccati import (
     slycot_solve,
 )
 from muarc.robust.hinf_search import SearchOutcome, gamma_search
+from muarc.robust.norms import _ab13dd
 
 __all__ = [
     "NUMERIC_ERRORS",
@@ -272,6 +273,17 @@ def regularized_solve(orig, ny, nu, defects, method, shift, balance, gamma_tol, 
             break
         if not c.cert.stable:
             break
+        if c.cert.spread > 1e-4:
+            # smaller eps, larger gains: this loop's norm evaluations disagree (AC7 of
+            # COMPleib at eps = 1e-6: AB13DD 0.03787, with state equilibration as in
+            # control.linfnorm 0.04348); its level is the larger of the two
+            g2 = _ab13dd(*c.cert.arrays, equil="S", tol=1e-10)[0]
+            if np.isfinite(g2) and g2 > c.level:
+                notes.append(
+                    f"eps {rel:.0e}: loop badly conditioned (norm evaluations differ by "
+                    f"{c.cert.spread:.1e}); level {c.level:.6g} raised to {g2:.6g}"
+                )
+                c.level = g2
         trail.append((rel, c.level, c.cert.achieved))
         if best is None or c.level < best.level:
             best = c
