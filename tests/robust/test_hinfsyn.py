@@ -15,9 +15,11 @@ from muarc.robust.errors import (
     RobustError,
 )
 from muarc.robust.genplant import lft
+from muarc.robust.hinf_riccati import prepare_problem
 from muarc.robust.hinfsyn import hinf_fixed_gamma, hinfsyn
 from muarc.robust.norms import hinfnorm
 from muarc.studies.chen2013.generalized_plant import paper_generalized_plant
+from muarc.robust.plant_check import as_generalized_plant
 
 
 def _plant(seed, n=4, nw=2, nz=2, d11=True):
@@ -120,11 +122,18 @@ def test_paper_plant_units_independent_and_shift():
     assert r_um.gamma == pytest.approx(r_m.gamma, rel=1e-6)
     # SPEC section 4: the printed weights give a floor of gamma = 100 (|wu(0) wd(0)|)
     assert 100.0 < r_um.gamma < 100.0 * (1 + 1e-3)
-    # integrator of G1 shifted by 1e-3 x smallest nonzero |pole| (wd pole at 20 rad/s)
-    assert r_um.shift == pytest.approx(0.02, rel=1e-6)
-    assert len(r_um.diagnostics["shifted_poles"]) == 1
-    r0 = hinfsyn(paper_generalized_plant(units="um"), shift=0.0)
-    assert r0.shift == 0.0
+    # default: the unshifted plant first (the integrator of G1 is stabilisable and
+    # detectable); its bracket closes, so no jw-shifted design is used
+    assert r_um.shift == 0.0 and r_um.status == "optimal"
+    assert len(r_um.diagnostics["shifted_poles"]) == 0
+    # the automatic shift rule of the fallback: the integrator moved by 1e-3 x the
+    # smallest nonzero |pole| (wd pole at 20 rad/s)
+    pd = as_generalized_plant(paper_generalized_plant(units="um"), None, None)
+    pr = prepare_problem(pd.arrays, pd.nmeas, pd.ncont, None, True)
+    assert pr.shift == pytest.approx(0.02, rel=1e-6)
+    assert len(pr.shifted) == 1
+    r0 = hinfsyn(paper_generalized_plant(units="um"), shift=0.02)
+    assert r0.shift == pytest.approx(0.02, rel=1e-6)
     assert r0.gamma == pytest.approx(r_um.gamma, rel=1e-3)
     for r in (r_um, r_m, r0):
         assert r.diagnostics["cl_max_real_pole"] < 0
@@ -208,13 +217,18 @@ BAD = [
     (lambda: (_P, 1.0, 1), TypeError, "nmeas must be an int"),
     (lambda: (np.eye(2), 1, 1), TypeError, "StateSpace"),
     (lambda: (_with(_P, A=((0, 0), np.nan)), 1, 1), HinfAssumptionError, "NaN"),
-    (lambda: (_with(_P, D=((slice(0, 2), 2), 0.0)), 1, 1), HinfAssumptionError, "D12"),
-    (lambda: (_with(_P, D=((2, slice(0, 2)), 0.0)), 1, 1), HinfAssumptionError, "D21"),
     (lambda: (_unstabilisable(), 1, 1), HinfAssumptionError, "stabilisable"),
     (lambda: (_undetectable(), 1, 1), HinfAssumptionError, "detectable"),
-    (lambda: (_jw_zero_p12(), 1, 1), HinfAssumptionError, r"P12 .*w = 0 rad/s"),
-    (lambda: (_jw_zero_p21(), 1, 1), HinfAssumptionError, r"P21 .*w = 0 rad/s"),
-    (lambda: (_jw_zero_p12_at_2(), 1, 1), HinfAssumptionError, r"P12 .*w = 2 rad/s"),
+]
+
+# singular problems: refused with regularize=False (solved by default, see
+# tests/robust/test_hinf_singular.py)
+SINGULAR = [
+    (lambda: (_with(_P, D=((slice(0, 2), 2), 0.0)), 1, 1), "D12"),
+    (lambda: (_with(_P, D=((2, slice(0, 2)), 0.0)), 1, 1), "D21"),
+    (lambda: (_jw_zero_p12(), 1, 1), r"P12 .*w = 0 rad/s"),
+    (lambda: (_jw_zero_p21(), 1, 1), r"P21 .*w = 0 rad/s"),
+    (lambda: (_jw_zero_p12_at_2(), 1, 1), r"P12 .*w = 2 rad/s"),
 ]
 
 
@@ -225,6 +239,13 @@ def test_bad_inputs(make, exc, msg):
         hinfsyn(P, ny, nu)
 
 
+@pytest.mark.parametrize(("make", "msg"), SINGULAR)
+def test_singular_refused_without_regularization(make, msg):
+    P, ny, nu = make()
+    with pytest.raises(HinfAssumptionError, match=msg):
+        hinfsyn(P, ny, nu, regularize=False)
+
+
 def test_error_classes_are_builtin_subclasses():
     assert issubclass(HinfAssumptionError, ValueError)
     assert issubclass(HinfInfeasibleError, ValueError)
@@ -233,7 +254,7 @@ def test_error_classes_are_builtin_subclasses():
 
 def test_assumption_error_carries_tag():
     with pytest.raises(HinfAssumptionError) as ei:
-        hinfsyn(_jw_zero_p12(), 1, 1)
+        hinfsyn(_jw_zero_p12(), 1, 1, regularize=False)
     assert ei.value.assumption == "jw_zero_P12"
     assert ei.value.frequency == pytest.approx(0.0, abs=1e-9)
 
@@ -241,7 +262,7 @@ def test_assumption_error_carries_tag():
 @pytest.mark.parametrize(
     ("kw", "msg"),
     [
-        ({"method": "lmi"}, "method must be"),
+        ({"method": "lmj"}, "method must be"),
         ({"gamma_tol": 0.0}, "gamma_tol"),
         ({"shift": -1.0}, "shift must be"),
     ],
