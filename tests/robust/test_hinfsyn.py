@@ -18,8 +18,8 @@ from muarc.robust.genplant import lft
 from muarc.robust.hinf_riccati import prepare_problem
 from muarc.robust.hinfsyn import hinf_fixed_gamma, hinfsyn
 from muarc.robust.norms import hinfnorm
-from muarc.studies.chen2013.generalized_plant import paper_generalized_plant
 from muarc.robust.plant_check import as_generalized_plant
+from muarc.studies.chen2013.generalized_plant import paper_generalized_plant
 
 
 def _plant(seed, n=4, nw=2, nz=2, d11=True):

@@ -1,45 +1,35 @@
-"""Docstring examples run as doctests; both import paths of the public names work."""
+"""The public names of the uncertain models: one home, muarc.uncertain.
 
-import doctest
-import importlib
+Docstring examples run in tests/test_docstrings.py (every module of the package).
+"""
 
 import pytest
 
-MODULES = [
-    "muarc.uncertain.atoms",
-    "muarc.uncertain.errors",
-    "muarc.uncertain.umat",
-    "muarc.uncertain.uss",
-    "muarc.uncertain.interconnect",
-    "muarc.uncertain.sampling",
-    "muarc.uncertain.robstab",
-    "muarc.uncertain.wcgain",
-    "muarc.uncertain.musyn_uncertain",
-    "muarc.robust.dgk_scaling",
-    "muarc.robust.diskmargin",
-]
+
+def test_public_names_live_in_muarc_uncertain():
+    from muarc.robust import diskmargin
+    from muarc.uncertain import (
+        feedback,
+        lftdata,
+        musyn,
+        robstab,
+        ucomplex,
+        ultidyn,
+        ureal,
+        usample,
+        uss,
+        usubs,
+        wcgain,
+    )
+
+    for f in (diskmargin, feedback, lftdata, musyn, robstab, ucomplex, ultidyn, ureal):
+        assert callable(f)
+    assert callable(usample) and callable(uss) and callable(usubs) and callable(wcgain)
 
 
-@pytest.mark.parametrize("name", MODULES)
-def test_doctests(name):
-    mod = importlib.import_module(name)
-    res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
-    assert res.failed == 0
-    assert res.attempted > 0
-
-
-def test_both_import_paths():
-    from muarc.robust import diskmargin, lftdata, robstab, ultidyn, ureal, usample, uss, wcgain
-    from muarc.uncertain import feedback, ucomplex, usubs
-    from muarc.uncertain import lftdata as l2
-    from muarc.uncertain import robstab as r2
-    from muarc.uncertain import ureal as u2
-
-    assert ureal is u2 and lftdata is l2 and robstab is r2
-    assert callable(diskmargin) and callable(wcgain) and callable(usample)
-    assert callable(uss) and callable(ultidyn) and callable(feedback)
-    assert callable(ucomplex) and callable(usubs)
+def test_toolbox_layering_robust_does_not_reexport_uncertain():
+    # muarc.uncertain imports muarc.robust; the reverse would be an import cycle
     import muarc.robust as rb
 
-    with pytest.raises(AttributeError, match="no attribute 'nonexistent'"):
-        rb.nonexistent  # noqa: B018
+    with pytest.raises(AttributeError, match="has no attribute 'ureal'"):
+        rb.ureal  # noqa: B018
