@@ -10,25 +10,12 @@ from pathlib import Path
 
 import numpy as np
 
+# one Agg backend setup and one save (dpi, close) for every report figure of muarc
+from muarc.report.figures import _plt, _save
+
 __all__ = ["plot_distributions", "plot_heatmaps", "plot_scatter"]
 
 _MAX_POINTS = 4000  # scatter points per group drawn (a seeded subsample beyond)
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: Path) -> Path:
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    _plt().close(fig)
-    return path
 
 
 def _label(name: str, unit: str) -> str:
