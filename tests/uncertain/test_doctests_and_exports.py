@@ -1,4 +1,4 @@
-"""The public names of the uncertain models: one home, muarc.uncertain.
+"""The public names of the uncertain models: from muarc.uncertain, and from muarc.robust.
 
 Docstring examples run in tests/test_docstrings.py (every module of the package).
 """
@@ -6,30 +6,18 @@ Docstring examples run in tests/test_docstrings.py (every module of the package)
 import pytest
 
 
-def test_public_names_live_in_muarc_uncertain():
-    from muarc.robust import diskmargin
-    from muarc.uncertain import (
-        feedback,
-        lftdata,
-        musyn,
-        robstab,
-        ucomplex,
-        ultidyn,
-        ureal,
-        usample,
-        uss,
-        usubs,
-        wcgain,
-    )
+def test_both_import_paths():
+    from muarc.robust import diskmargin, lftdata, robstab, ultidyn, ureal, usample, uss, wcgain
+    from muarc.robust import feedback as f1
+    from muarc.uncertain import feedback, ucomplex, usubs
+    from muarc.uncertain import lftdata as l2
+    from muarc.uncertain import robstab as r2
+    from muarc.uncertain import ureal as u2
 
-    for f in (diskmargin, feedback, lftdata, musyn, robstab, ucomplex, ultidyn, ureal):
-        assert callable(f)
-    assert callable(usample) and callable(uss) and callable(usubs) and callable(wcgain)
-
-
-def test_toolbox_layering_robust_does_not_reexport_uncertain():
-    # muarc.uncertain imports muarc.robust; the reverse would be an import cycle
+    assert ureal is u2 and lftdata is l2 and robstab is r2 and f1 is feedback
+    assert callable(diskmargin) and callable(wcgain) and callable(usample)
+    assert callable(uss) and callable(ultidyn) and callable(ucomplex) and callable(usubs)
     import muarc.robust as rb
 
-    with pytest.raises(AttributeError, match="has no attribute 'ureal'"):
-        rb.ureal  # noqa: B018
+    with pytest.raises(AttributeError, match="no attribute 'nonexistent'"):
+        rb.nonexistent  # noqa: B018

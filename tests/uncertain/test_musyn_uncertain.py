@@ -149,3 +149,24 @@ def test_bad_input(stage, call, exc, msg):
     with pytest.raises(exc, match=msg) as info:
         call(stage)
     assert isinstance(info.value, MuarcError)
+
+
+def test_robust_musyn_hands_an_uncertain_plant_to_dgk(monkeypatch):
+    # issue #14 contract: musyn(P_uncertain, nmeas, ncont) from muarc.robust works too
+    import muarc.robust as rb
+    from muarc.uncertain import kinds, ureal, uss
+
+    seen = {}
+
+    def fake(P, nmeas, ncont, **kw):
+        seen.update(P=P, nmeas=nmeas, ncont=ncont, **kw)
+        return "dgk result"
+
+    monkeypatch.setitem(kinds._REGISTRY, "musyn", fake)
+    k = ureal("k", 2.0, percentage=20)
+    P = uss([[-k]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
+    assert rb.musyn(P, 1, 1, omega=[1.0, 2.0]) == "dgk result"
+    assert seen["P"] is P and seen["nmeas"] == 1 and seen["ncont"] == 1
+    assert list(seen["omega"]) == [1.0, 2.0]
+    with pytest.raises(rb.MusynInputError, match="blk: the blocks of an uncertain plant"):
+        rb.musyn(P, 1, 1, blk=[[1, 1]])

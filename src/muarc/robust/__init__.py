@@ -7,11 +7,10 @@ hinfsyn          gamma-optimal continuous-time H-infinity output feedback
 musyn            mu-synthesis by D-K iteration (returns the best iterate)
 robust_report    mu_RS / mu_NP / mu_RP of a closed loop
 diskmargin       disk-based gain/phase margins (SISO, loop-at-a-time MIMO)
+ureal, ultidyn, uss, usample, lftdata, robstab, wcgain, ...
+                 uncertain models, re-exported lazily from muarc.uncertain
 reduce_controller  controller order reduction with closed-loop re-check
 musyn_rs_target  performance-scale search for a robust-stability margin target
-
-Uncertain models (ureal, uss, robstab, wcgain, D-G-K musyn) live in
-:mod:`muarc.uncertain`, which builds on this package (never the reverse).
 """
 
 from muarc.robust.blocks import (
@@ -91,3 +90,33 @@ __all__ = [
     "robust_report",
     "upper_lft",
 ]
+
+# uncertain-model names, re-exported lazily (the external contract of issue #14 names
+# them from muarc.robust): muarc.uncertain builds on muarc.robust's submodules, so this
+# facade imports it only when one of these names is asked for
+_UNCERTAIN_NAMES = (
+    "feedback",
+    "interconnect",
+    "lftdata",
+    "robstab",
+    "ucomplex",
+    "ultidyn",
+    "umat",
+    "ureal",
+    "usample",
+    "uss",
+    "usubs",
+    "wcgain",
+)
+
+
+def __getattr__(name: str):
+    if name in _UNCERTAIN_NAMES:
+        import muarc.uncertain as _uncertain
+
+        return getattr(_uncertain, name)
+    raise AttributeError(f"module 'muarc.robust' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_UNCERTAIN_NAMES))

@@ -399,7 +399,24 @@ def musyn(
     PartitionError, BlockStructureError, HinfAssumptionError, MusynInputError
         For inconsistent channel counts, a blk not matching P, an
         unstabilisable/undetectable or non-finite plant, or bad options.
+
+    Notes
+    -----
+    An *uncertain* plant (a :class:`muarc.uncertain.USS` with ``ureal``,
+    ``ucomplex`` or ``ultidyn`` atoms) is handed to
+    :func:`muarc.uncertain.musyn` (D-G-K iteration; its blocks come from the
+    model, so ``blk`` must be None), which returns the same ``.K``,
+    ``.mu_peak`` and ``.history``.
     """
+    if hasattr(P, "_musyn_uncertain"):  # an uncertain plant: D-G-K (it binds itself)
+        if blk is not None:
+            raise MusynInputError(
+                "blk: the blocks of an uncertain plant come from its atoms; pass blk=None"
+            )
+        return P._musyn_uncertain(
+            nmeas, ncont, omega=omega, max_iter=max_iter, tol=tol, max_d_order=max_d_order,
+            gamma_tol=gamma_tol,
+        )  # fmt: skip
     if blk is not None and not isinstance(blk, BlockStructure):
         blk = BlockStructure.from_matlab(blk)
     sys, nmeas, ncont, bs = _as_plant(P, nmeas, ncont, blk, stabilizable=True)

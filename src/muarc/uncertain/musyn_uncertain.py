@@ -35,6 +35,7 @@ from muarc.robust.dgk_scaling import DGFit, dg_analysis, dg_scaled_plant, fit_dg
 from muarc.robust.genplant import lft, ss_arrays
 from muarc.robust.mu_lower import mixed_lower_bound, power_lower_bound
 from muarc.robust.musyn import closed_loop_response, default_omega, freqresp_arrays
+from muarc.uncertain import kinds
 from muarc.uncertain.errors import UncertainError, UncertainTypeError
 from muarc.uncertain.sampling import lftdata
 from muarc.uncertain.uss import USS
@@ -487,3 +488,6 @@ def _refine(an: _Analyser, K, dga, omega, peak) -> tuple[float, float]:
         return float(sw.peak), float(sw.peak_omega)
     k = int(np.argmax(dga.upper))
     return float(peak), float(omega[k])
+
+
+kinds.register("musyn", musyn)

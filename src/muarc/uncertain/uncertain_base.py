@@ -208,6 +208,10 @@ class UncertainBase:
         """Substitute atom values, see :func:`muarc.uncertain.usubs`."""
         return kinds.lookup("usubs")(self, values, **kw)
 
+    def _musyn_uncertain(self, nmeas: int, ncont: int, **kw: Any):
+        """μ-synthesis on this uncertain plant (what :func:`muarc.robust.musyn` calls)."""
+        return kinds.lookup("musyn")(self, nmeas, ncont, **kw)
+
     def lftdata(self):
         """(M, blk, names), see :func:`muarc.uncertain.lftdata`."""
         return kinds.lookup("lftdata")(self)
