@@ -65,7 +65,9 @@ def test_reduction_order_and_grid_are_options(paper_design):
     )
     np.testing.assert_array_equal(d.omega, omega)
     assert [t.method for t in d.reduction_history][:2] == ["full", "balanced"]
-    assert d.reduction_history[1].rs_margin == pytest.approx(1.1128, abs=1e-4)
+    # 1.1128 before the certified-gamma hinfsyn of issue #10, 1.11267 after (the K-steps'
+    # near-optimal controllers differ within gamma_tol): below the target either way
+    assert d.reduction_history[1].rs_margin == pytest.approx(1.1127, abs=3e-4)
     assert not d.reduction_history[1].accepted
     assert d.rho < paper_design.rho and d.status == "ok_rho_stepped_down"
     assert d.rs_margin >= 1.13 and d.musyn.K.nstates == d.full_order

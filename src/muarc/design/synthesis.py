@@ -181,10 +181,10 @@ def _hinf_trial(builder, rho: float, omega: np.ndarray, rs_target: float,
         nan = math.nan
         tr = RsTrial(rho, nan, nan, nan, nan, False, 0, 0, time.perf_counter() - t0)
         return None, tr, str(exc)
-    rep = robust_report_safe(gp, k, omega=omega)
+    rep = robust_report_safe(gp, k, omega=omega, lower=False)  # the search's fast path
     tr = RsTrial(rho=rho, mu_rs=rep.mu_rs, mu_np=rep.mu_np, mu_rp=rep.mu_rp,
                  rs_margin=rep.rs_margin,
-                 feasible=bool(rep.stable and rep.rs_margin >= rs_target and rep.mu_np <= 1.0),
+                 feasible=bool(rep.feasible(rs_target) and rep.mu_np <= 1.0),
                  controller_order=int(k.nstates), dk_iterations=0,
                  time=time.perf_counter() - t0)  # fmt: skip
     return k, tr, ""

@@ -103,6 +103,23 @@ class RobustReport:
     omega_rs_exact: float = float("nan")
     rs_margin_exact: float = float("nan")
 
+    def feasible(self, rs_target: float) -> bool:
+        """The one test of a design against a robust-stability target: the nominal
+        loop is stable and ``rs_margin >= rs_target`` (used by the ρ search of
+        :func:`muarc.robust.musyn_rs_target` and by :mod:`muarc.design`).
+
+        Examples
+        --------
+        >>> import control as ct, numpy as np
+        >>> P = ct.ss([[-1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [-1.0]],
+        ...           [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
+        >>> r = robust_report(P, ct.ss([], [], [], [[0.5]]), [[1, 1], [1, 1]],
+        ...                   np.logspace(-2, 2, 41), refine=False, lower=False)
+        >>> r.feasible(1.4), r.feasible(1.6)
+        (True, False)
+        """
+        return bool(self.stable and self.rs_margin >= rs_target)
+
 
 def refine_grid(omega: np.ndarray, poles: np.ndarray, zeta_max: float = 0.3) -> np.ndarray:
     """``omega`` plus 15 points across each lightly damped pole's resonance.
@@ -160,6 +177,8 @@ def robust_report(
     ncont: int | None = None,
     rng: np.random.Generator | None = None,
     refine: bool = True,
+    lower: bool = True,
+    exact: bool = True,
 ) -> RobustReport:
     """μ analysis of Fl(P, K): RS, NP and RP peaks, margin and worst Δ.
 
@@ -180,6 +199,14 @@ def robust_report(
     refine : bool
         Add points around lightly damped closed-loop poles to the grid
         (:func:`refine_grid`), where μ peaks are narrower than a log grid.
+    lower : bool
+        Compute the μ lower bounds and the worst Δ. ``False`` is the fast path of
+        design searches (:func:`muarc.robust.musyn_rs_target`, :mod:`muarc.design`):
+        upper bounds only, ``mu_rs_lower``/``rs_lower``/``rp_lower`` are 0 and
+        ``destabilizing_delta`` is zero. The margins are the same.
+    exact : bool
+        Use the grid-free peak of μ_RS where it exists (a single complex full
+        uncertainty block: :func:`exact_rs_peak`).
 
     Returns
     -------
@@ -260,9 +287,9 @@ def robust_report(
     unc = BlockStructure(bs.blocks[:-1])
     perf = BlockStructure(bs.blocks[-1:])
     nc_u, nr_u = unc.m_shape
-    rs = mussv(M[:, :nc_u, :nr_u], unc, omega=omega, rng=rng)
+    rs = mussv(M[:, :nc_u, :nr_u], unc, omega=omega, rng=rng, lower=lower)
     npf = mussv(M[:, nc_u:, nr_u:], perf, omega=omega, lower=False)
-    rp = mussv(M, bs, omega=omega, rng=rng)
+    rp = mussv(M, bs, omega=omega, rng=rng, lower=lower)
     rs_up = np.asarray(rs.upper, dtype=float)
     k_rs = int(np.argmax(rs_up))
     k_np = int(np.argmax(npf.upper))
@@ -282,13 +309,13 @@ def robust_report(
             mu_rs_exact=np.inf if ex_possible(bs) else np.nan, omega_rs_exact=np.nan,
             rs_margin_exact=0.0 if ex_possible(bs) else np.nan,
         )  # fmt: skip
-    ex = exact_rs_peak(sys, K, bs, nmeas, ncont)
+    ex = exact_rs_peak(sys, K, bs, nmeas, ncont) if exact else None
     mu_ex, w_ex = (np.nan, np.nan) if ex is None else (max(ex[0], mu_grid), ex[1])
     # the reported peak is the best estimate: the grid-free one where it exists
     use_exact = np.isfinite(mu_ex) and mu_ex > mu_grid
     mu_rs = float(mu_ex) if use_exact else mu_grid
     lower_rs, delta_rs = float(rs.lower[k_rs]), np.asarray(rs.delta[k_rs])
-    if use_exact:  # lower bound and worst perturbation at the grid-free peak itself
+    if use_exact and lower:  # lower bound and worst perturbation at the grid-free peak itself
         w1 = np.array([w_ex])
         m1 = closed_loop_response(
             freqresp_arrays(*ss_arrays(sys), w1), freqresp_arrays(*ss_arrays(K), w1), nmeas, ncont

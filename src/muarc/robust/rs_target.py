@@ -22,17 +22,14 @@ import numpy as np
 from muarc.robust.blocks import BlockStructure
 from muarc.robust.errors import RobustError
 from muarc.robust.genplant import GeneralizedPlant, ss_arrays
-from muarc.robust.mussv import mussv
 from muarc.robust.musyn import (
     MusynResult,
     _as_plant,
-    closed_loop_response,
     default_omega,
-    freqresp_arrays,
     musyn,
 )
 from muarc.robust.plant_check import as_frequency_grid
-from muarc.robust.report import exact_rs_peak
+from muarc.robust.report import robust_report
 
 __all__ = ["RsTargetError", "RsTargetResult", "RsTrial", "musyn_rs_target"]
 
@@ -197,8 +194,6 @@ def musyn_rs_target(
     else:
         omega = as_frequency_grid(omega, "omega", min_size=2)
     coarse = np.geomspace(omega.min(), omega.max(), int(search_points))
-    unc = BlockStructure(bs.blocks[:-1])
-    nc_u, nr_u = unc.m_shape
     trials: list[RsTrial] = []
     designs: dict[float, tuple[MusynResult, RsTrial]] = {}
 
@@ -206,26 +201,16 @@ def musyn_rs_target(
         t0 = time.perf_counter()
         p = plant_at(rho)
         res = musyn(p, nmeas, ncont, bs, grid, max_iter=iters, d_order=d_order)
-        M = closed_loop_response(
-            freqresp_arrays(*ss_arrays(p), omega),
-            freqresp_arrays(*ss_arrays(res.K), omega),
-            nmeas,
-            ncont,
-        )
-        mu_rs = float(np.max(mussv(M[:, :nc_u, :nr_u], unc, lower=False).upper))
-        ex = exact_rs_peak(p, res.K, bs, nmeas, ncont) if exact_rs else None
-        if ex is not None:
-            mu_rs = max(mu_rs, ex[0])
-        mu_np = float(np.max(np.linalg.norm(M[:, nc_u:, nr_u:], ord=2, axis=(1, 2))))
-        mu_rp = float(np.max(mussv(M, bs, lower=False).upper))
-        margin = np.inf if mu_rs == 0 else 1.0 / mu_rs
+        # the closed-loop analysis of robust_report, fast path (upper bounds only)
+        rep = robust_report(p, res.K, bs, omega, nmeas=nmeas, ncont=ncont, refine=False,
+                            lower=False, exact=exact_rs)  # fmt: skip
         tr = RsTrial(
             rho=rho,
-            mu_rs=mu_rs,
-            mu_np=mu_np,
-            mu_rp=mu_rp,
-            rs_margin=float(margin),
-            feasible=bool(margin >= rs_target),
+            mu_rs=rep.mu_rs,
+            mu_np=rep.mu_np,
+            mu_rp=rep.mu_rp,
+            rs_margin=rep.rs_margin,
+            feasible=rep.feasible(rs_target),
             controller_order=int(res.K.nstates),
             dk_iterations=len(res.history),
             time=time.perf_counter() - t0,
