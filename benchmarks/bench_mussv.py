@@ -19,6 +19,7 @@ import warnings
 import control as ct
 import numpy as np
 
+from muarc.robust.closed_loop import lft
 from muarc.robust.mussv import mussv
 from muarc.studies.chen2013 import paper
 from muarc.studies.chen2013.generalized_plant import paper_generalized_plant
@@ -27,7 +28,7 @@ from muarc.studies.chen2013.generalized_plant import paper_generalized_plant
 def closed_loop() -> ct.StateSpace:
     """N = Fl(P, K_paper) of the paper's generalised plant (metres), stable."""
     gp = paper_generalized_plant(units="m")
-    N = gp.lft(ct.tf2ss(paper.K_paper()))
+    N = lft(gp, ct.tf2ss(paper.K_paper()))
     cl_poles = N.poles()
     if np.max(cl_poles.real) >= 0:
         raise RuntimeError(f"closed loop unstable: max Re(pole) = {np.max(cl_poles.real):.3g}")

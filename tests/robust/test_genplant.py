@@ -6,8 +6,9 @@ import control as ct
 import numpy as np
 import pytest
 
+from muarc.robust.closed_loop import lft
 from muarc.robust.errors import PartitionError
-from muarc.robust.genplant import GeneralizedPlant, build_generalized_plant, lft, upper_lft
+from muarc.robust.genplant import GeneralizedPlant, build_generalized_plant, upper_lft
 
 
 def _freq(sys, w):
@@ -39,7 +40,7 @@ def _siso_loop():
 def test_lower_lft_matches_transfer_formula():
     G, gp = _siso_loop()
     K = ct.tf([3.0, 1.0], [1.0, 5.0])
-    cl = gp.lft(K)
+    cl = lft(gp, K)
     for w in (0.1, 1.0, 7.0):
         s = 1j * w
         g, k = _freq(G, w)[0, 0], _freq(K, w)[0, 0]

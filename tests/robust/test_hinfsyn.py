@@ -8,13 +8,13 @@ import pytest
 import scipy.optimize as so
 from slycot import sb10ad
 
+from muarc.robust.closed_loop import lft
 from muarc.robust.errors import (
     HinfAssumptionError,
     HinfInfeasibleError,
     PartitionError,
     RobustError,
 )
-from muarc.robust.genplant import lft
 from muarc.robust.hinf_riccati import prepare_problem
 from muarc.robust.hinfsyn import hinf_fixed_gamma, hinfsyn
 from muarc.robust.norms import hinfnorm

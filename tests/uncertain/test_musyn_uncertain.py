@@ -10,6 +10,7 @@ import pytest
 
 from muarc.errors import MuarcError
 from muarc.robust.blocks import BlockStructure
+from muarc.robust.closed_loop import lft
 from muarc.robust.dgk_scaling import (
     DGFit,
     dg_analysis,
@@ -18,7 +19,7 @@ from muarc.robust.dgk_scaling import (
     fit_odd,
     scaled_response,
 )
-from muarc.robust.genplant import lft, ss_arrays
+from muarc.robust.genplant import ss_arrays
 from muarc.robust.musyn import closed_loop_response, freqresp_arrays
 from muarc.uncertain import MusynUncertainError, lftdata, musyn, ureal, uss
 from muarc.uncertain.errors import UncertainTypeError

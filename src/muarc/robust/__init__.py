@@ -20,6 +20,7 @@ from muarc.robust.blocks import (
     ComplexScalarBlock,
     RealScalarBlock,
 )
+from muarc.robust.closed_loop import lft
 from muarc.robust.dfit import (
     DFitError,
     DScaleFit,
@@ -37,7 +38,7 @@ from muarc.robust.errors import (
     ReductionError,
     RobustError,
 )
-from muarc.robust.genplant import GeneralizedPlant, build_generalized_plant, lft, upper_lft
+from muarc.robust.genplant import GeneralizedPlant, build_generalized_plant, upper_lft
 from muarc.robust.hinfsyn import HinfResult, hinf_fixed_gamma, hinfsyn
 from muarc.robust.mussv import MussvInputError, MussvResult, mussv
 from muarc.robust.musyn import MusynInputError, MusynIteration, MusynResult, musyn

@@ -1,4 +1,6 @@
-"""Generalised plant object and linear fractional transformations.
+"""Generalised plant object and the arrays of linear fractional transformations.
+
+The checked lower LFT of systems, ``Fl(P, K)``, is :func:`muarc.robust.closed_loop.lft`.
 
 Channel ordering convention (used by every module of :mod:`muarc.robust`)::
 
@@ -22,7 +24,6 @@ from muarc.robust.errors import PartitionError
 __all__ = [
     "GeneralizedPlant",
     "build_generalized_plant",
-    "lft",
     "lft_lower_arrays",
     "ss_arrays",
     "upper_lft",
@@ -91,42 +92,6 @@ def lft_lower_arrays(p: Arrays, k: Arrays, nmeas: int, ncont: int) -> Arrays:
 
 def _ss(arr: Arrays) -> ct.StateSpace:
     return ct.ss(*arr)
-
-
-def lft(P, K, nmeas: int | None = None, ncont: int | None = None) -> ct.StateSpace:
-    """Lower LFT ``Fl(P, K)``: close ``u = K y`` on the last channels of ``P``.
-
-    Parameters
-    ----------
-    P : GeneralizedPlant, control.StateSpace or control.TransferFunction
-        Continuous-time plant; for a StateSpace give ``nmeas`` and ``ncont``.
-    K : control.StateSpace, control.TransferFunction, number or 2-D array
-        Continuous-time controller (or static gain), ``ncont x nmeas``.
-
-    Returns
-    -------
-    control.StateSpace
-        Closed loop from the remaining inputs to the remaining outputs.
-
-    Raises
-    ------
-    RobustTypeError, TimeBaseError, PartitionError, HinfAssumptionError, RobustInputError
-        Bad plant or controller (:mod:`muarc.robust.plant_check`); a
-        discrete-time K is refused.
-
-    Examples
-    --------
-    >>> import control as ct
-    >>> P = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
-    >>> cl = lft(P, -2.0, 1, 1)  # u = -2 y:  x' = -3 x + w
-    >>> float(cl.A[0, 0])
-    -3.0
-    """
-    from muarc.robust.plant_check import as_controller, as_generalized_plant
-
-    pd = as_generalized_plant(P, nmeas, ncont)
-    _, kk = as_controller(K, pd.nmeas, pd.ncont)
-    return _ss(lft_lower_arrays(pd.arrays, kk, pd.nmeas, pd.ncont))
 
 
 def upper_lft(P, Delta, n_out: int | None = None, n_in: int | None = None) -> ct.StateSpace:
@@ -223,10 +188,6 @@ class GeneralizedPlant:
         return np.array(rows, dtype=int)
 
     # ------------------------------------------------------------- operations
-    def lft(self, K) -> ct.StateSpace:
-        """Closed loop ``Fl(P, K)`` from ``[w_unc, w_perf]`` to ``[z_unc, z_perf]``."""
-        return lft(self, K)
-
     def close_uncertainty(self, Delta) -> ct.StateSpace:
         """Upper LFT ``Fu(P, Delta)`` (inputs ``[w_perf, u]``, outputs ``[z_perf, y]``)."""
         return upper_lft(self, Delta)

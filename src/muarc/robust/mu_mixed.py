@@ -29,8 +29,9 @@ import numpy as np
 
 from muarc.robust.batched_bfgs import BfgsState, batched_bfgs
 from muarc.robust.blocks import BlockStructure
+from muarc.robust.errors import RobustInputError
 from muarc.robust.mu_mixed_polish import polish_dg
-from muarc.robust.mu_upper import _Param, osborne_log_scales, spectral_derivative
+from muarc.robust.mu_upper import _Param, osborne_log_scales, spectral_derivative, unit_scale
 
 __all__ = ["MixedUpperResult", "mixed_upper_bound"]
 
@@ -244,12 +245,12 @@ def mixed_upper_bound(
         ``upper`` with its certificate ``(D_left, D_right, G)`` in the
         coordinates of M: Mᴴ X_l M + j(G M − Mᴴ Gᴴ) ≼ upper² X_r, X = Dᴴ D.
     """
-    from muarc.robust.mussv import _unit_scale  # lazy: mussv imports this module
-
     # μ(cM) = c μ(M): work on σ̄ = 1 matrices (the floors below are absolute), so the
     # bound of s·M is s times that of M for any s (issue #11 item 7); D is invariant,
     # G scales like M (the certificate is 2-homogeneous in (M, G, upper))
-    scale, M = _unit_scale(np.asarray(M, dtype=complex))
+    scale, M = unit_scale(np.asarray(M, dtype=complex))
+    if not np.all(np.isfinite(scale)):
+        raise RobustInputError("M: entries too large, the largest singular value overflows")
     dpar, gpar = _Param(bs), _GParam(bs)
     s0 = osborne_log_scales(M, bs)
     state = _smoothing_chain(M, dpar, gpar, s0, tol, max_iter, stage_ftol)

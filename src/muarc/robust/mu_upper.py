@@ -28,7 +28,7 @@ import numpy as np
 from muarc.robust.batched_bfgs import BfgsState, batched_bfgs
 from muarc.robust.blocks import BlockStructure
 
-__all__ = ["ComplexUpperResult", "complex_upper_bound", "osborne_log_scales"]
+__all__ = ["ComplexUpperResult", "complex_upper_bound", "osborne_log_scales", "unit_scale"]
 
 _GOLD = (np.sqrt(5.0) - 1.0) / 2.0
 
@@ -337,3 +337,28 @@ def complex_upper_bound(
     th, val, it, conv, par = _bfgs_smoothed(M, bs, s0, tol, max_iter)
     Dl, Dr, _, d = par.matrices(th)
     return ComplexUpperResult(val, d, Dl, Dr, it, conv, "bfgs_smoothed")
+
+
+def unit_scale(stack: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per-frequency scale c_w = σ̄(M_w) and M_w / c_w, computed without overflow.
+
+    μ is positively homogeneous, μ(cM) = c μ(M), so the bounds are computed on
+    σ̄ = 1 matrices (the optimisers' tolerances and floors are absolute) and
+    scaled back; a zero matrix keeps c = 0, an overflowing σ̄ gives c = inf
+    (the caller refuses it).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> c, Mn = unit_scale(np.array([[[0.0, 3e200], [0.0, 0.0]]]))
+    >>> float(c[0]), float(np.linalg.norm(Mn[0], 2))
+    (3e+200, 1.0)
+    """
+    big = np.max(np.maximum(np.abs(stack.real), np.abs(stack.imag)), axis=(1, 2))
+    pre = np.where(big > 0, big, 1.0)
+    M1 = stack / pre[:, None, None]  # entries of modulus ≤ √2: the SVD cannot overflow
+    s1 = np.linalg.svd(M1, compute_uv=False)[:, 0]
+    with np.errstate(over="ignore"):
+        c = np.where(big > 0, big * s1, 0.0)
+    Mn = M1 / np.where(s1 > 0, s1, 1.0)[:, None, None]
+    return c, Mn

@@ -15,7 +15,7 @@ import numpy as np
 from muarc.robust.blocks import BlockStructure, BlockStructureError
 from muarc.robust.errors import RobustError
 from muarc.robust.mu_lower import power_lower_bound
-from muarc.robust.mu_upper import complex_upper_bound
+from muarc.robust.mu_upper import complex_upper_bound, unit_scale
 
 __all__ = ["BlockStructureError", "MussvInputError", "MussvResult", "MussvTypeError", "mussv"]
 
@@ -178,25 +178,6 @@ def _check_options(tol: Any, lower: Any, restarts: Any, lower_iter: Any, rng: An
         )
 
 
-def _unit_scale(stack: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per-frequency scale c_w = σ̄(M_w) and M_w / c_w, computed without overflow.
-
-    μ is positively homogeneous, μ(cM) = c μ(M), so the bounds are computed on
-    σ̄ = 1 matrices (the optimisers' tolerances and floors are absolute) and
-    scaled back; a zero matrix keeps c = 0.
-    """
-    big = np.max(np.maximum(np.abs(stack.real), np.abs(stack.imag)), axis=(1, 2))
-    pre = np.where(big > 0, big, 1.0)
-    M1 = stack / pre[:, None, None]  # entries of modulus ≤ √2: the SVD cannot overflow
-    s1 = np.linalg.svd(M1, compute_uv=False)[:, 0]
-    with np.errstate(over="ignore"):
-        c = np.where(big > 0, big * s1, 0.0)
-    if not np.all(np.isfinite(c)):
-        raise MussvInputError("M: entries too large, the largest singular value overflows")
-    Mn = M1 / np.where(s1 > 0, s1, 1.0)[:, None, None]
-    return c, Mn
-
-
 def mussv(
     M: Any,
     blk: Any,
@@ -270,7 +251,9 @@ def mussv(
     bs.check_matrix_shape(stack.shape)
     if rng is None:
         rng = np.random.default_rng(0)
-    scale, Mn = _unit_scale(stack)
+    scale, Mn = unit_scale(stack)
+    if not np.all(np.isfinite(scale)):
+        raise MussvInputError("M: entries too large, the largest singular value overflows")
     G = None
     if bs.has_real:
         from muarc.robust.mu_mixed import mixed_upper_bound

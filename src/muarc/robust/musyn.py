@@ -198,7 +198,7 @@ def default_omega(sys: ct.StateSpace, n: int = 150) -> np.ndarray:
 
 def _pick_controller(cands, p_resp, omega, bs, d_fit, nmeas, ncont, sys):
     """Stabilising candidate with the lowest D-scaled peak on the grid (None if none)."""
-    from muarc.robust.genplant import lft
+    from muarc.robust.closed_loop import lft
 
     best, best_val = None, np.inf
     if d_fit is None:

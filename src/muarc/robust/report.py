@@ -23,8 +23,9 @@ import control as ct
 import numpy as np
 
 from muarc.robust.blocks import BlockStructure, BlockStructureError
+from muarc.robust.closed_loop import lft
 from muarc.robust.errors import RobustTypeError
-from muarc.robust.genplant import GeneralizedPlant, lft, ss_arrays
+from muarc.robust.genplant import GeneralizedPlant, ss_arrays
 from muarc.robust.mussv import mussv
 from muarc.robust.musyn import closed_loop_response, default_omega, freqresp_arrays
 from muarc.robust.plant_check import (

@@ -6,6 +6,7 @@ import control as ct
 import numpy as np
 import pytest
 
+from muarc.robust.closed_loop import lft
 from muarc.robust.norms import hinfnorm
 from muarc.studies.chen2013 import paper
 from muarc.studies.chen2013.generalized_plant import (
@@ -55,7 +56,7 @@ def test_printed_controller_stabilises(units):
     # paper §4.2: the printed K stabilises G1*G2 (slowest closed-loop pole ~ -23)
     gp = paper_generalized_plant(units=units)
     K = controller_from_metres(paper.K_paper(), units)
-    cl = gp.lft(K)
+    cl = lft(gp, K)
     assert np.max(np.linalg.eigvals(cl.A).real) < 0
     # |wunc T| peak ~ 1.09 near 1330 rad/s (paper §4.2): z_unc <- w_unc channel
     mu_rs, w_pk = hinfnorm(cl[0, 0])
