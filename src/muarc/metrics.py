@@ -92,7 +92,26 @@ def l2_norm(x: np.ndarray) -> float:
 
 
 def control_variation(u: np.ndarray) -> float:
-    """``c_u = L2[u_k - u_k-1] / L2[u]`` (dimensionless); 0 for a zero input."""
+    """``c_u = L2[u_k - u_k-1] / L2[u]`` (dimensionless); 0 for a zero input.
+
+    Parameters
+    ----------
+    u : array_like
+        Control input samples (input units), at least two.
+
+    Returns
+    -------
+    float
+        ``c_u`` (dimensionless).
+
+    Examples
+    --------
+    >>> from muarc.metrics import control_variation
+    >>> round(control_variation([1.0, 2.0, 1.0, 2.0]), 4)
+    0.6325
+    >>> control_variation([0.0, 0.0])
+    0.0
+    """
     u = _real_1d("u", u)
     if u.size < 2:
         raise MetricsInputError(f"u: control_variation needs at least two samples, found {u.size}")
@@ -110,7 +129,26 @@ def _window(n: int) -> int:
 
 
 def moving_average(x: np.ndarray, window: int) -> np.ndarray:
-    """Trailing moving average over ``window`` samples (shorter at the start)."""
+    """Trailing moving average over ``window`` samples (shorter at the start).
+
+    Parameters
+    ----------
+    x : array_like
+        Samples (any unit).
+    window : int
+        Window length (samples, >= 1).
+
+    Returns
+    -------
+    ndarray
+        Moving average, same length and unit as ``x``.
+
+    Examples
+    --------
+    >>> from muarc.metrics import moving_average
+    >>> moving_average([1.0, 2.0, 3.0, 4.0], 2).tolist()
+    [1.0, 1.5, 2.5, 3.5]
+    """
     x = np.asarray(x, float)
     w = _window(window)
     c = np.concatenate([[0.0], np.cumsum(x)])
@@ -120,7 +158,26 @@ def moving_average(x: np.ndarray, window: int) -> np.ndarray:
 
 
 def moving_std(x: np.ndarray, window: int) -> np.ndarray:
-    """Trailing moving standard deviation (population) over ``window`` samples."""
+    """Trailing moving standard deviation (population) over ``window`` samples.
+
+    Parameters
+    ----------
+    x : array_like
+        Samples (any unit).
+    window : int
+        Window length (samples, >= 1).
+
+    Returns
+    -------
+    ndarray
+        Moving standard deviation, same length and unit as ``x``.
+
+    Examples
+    --------
+    >>> from muarc.metrics import moving_std
+    >>> moving_std([1.0, 2.0, 3.0, 4.0], 2).round(6).tolist()
+    [0.0, 0.5, 0.5, 0.5]
+    """
     x = np.asarray(x, float)
     w = _window(window)
     m = moving_average(x, w)

@@ -44,6 +44,19 @@ def pid_controller(
     t_track : float, optional
         Anti-windup tracking time constant (s); default ``sqrt(kd/ki)``;
         ``inf`` disables anti-windup.
+
+
+    Returns
+    -------
+    DiscreteLTI
+        The controller (error in m -> input units), sampled at ``Ts``.
+
+    Examples
+    --------
+    >>> from muarc.controllers.pid import pid_controller
+    >>> c = pid_controller(kp=2.0, ki=1.0, kd=0.1, Ts=1e-3)
+    >>> c.n_states, c.Ts
+    (3, 0.001)
     """
     Ts = _check_ts(Ts)
     for name, v in (("kp", kp), ("ki", ki), ("kd", kd)):

@@ -52,6 +52,28 @@ def pd_controller(
     closed-loop poles near -27 and -92 rad/s: a bandwidth well below the
     flexible mode (285 rad/s), and transients that die out (e^-13) within
     0.5 s, the transient time of the FRF runs.
+
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain (input units per m).
+    kd : float
+        Derivative gain (input units per m/s).
+    derivative_bandwidth : float
+        Derivative filter corner ``wd`` (rad/s).
+
+    Returns
+    -------
+    control.TransferFunction
+        ``C(s)`` (error in m -> input units).
+
+    Examples
+    --------
+    >>> from muarc.ident.experiment import pd_controller
+    >>> C = pd_controller(kp=100.0, kd=2.0, derivative_bandwidth=1000.0)
+    >>> [round(float(v), 4) for v in C.num[0][0]], [round(float(v), 4) for v in C.den[0][0]]
+    ([2.1, 100.0], [0.001, 1.0])
     """
     wd = float(derivative_bandwidth)
     return ct.tf([kp / wd + kd, kp], [1.0 / wd, 1.0])
@@ -64,6 +86,29 @@ def discretise_controller(
 
     Continuous controllers are discretised with the Tustin rule; discrete ones
     must have ``dt == 1/fs``.
+
+
+    Parameters
+    ----------
+    controller : control LTI
+        SISO controller (error in m -> input units).
+    fs : float
+        Sampling rate (Hz).
+
+    Returns
+    -------
+    Ac, Bc, Cc : ndarray
+        State matrix ``(n, n)``, input and output vectors ``(n,)``.
+    Dc : float
+        Feedthrough (input units per m).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.ident.experiment import discretise_controller
+    >>> Ac, Bc, Cc, Dc = discretise_controller(ct.tf([1.0], [1.0, 1.0]), fs=2.0)
+    >>> Ac.round(4).tolist(), round(Dc, 4)
+    ([[0.6]], 0.2)
     """
     sys = ct.ss(controller)
     if sys.ninputs != 1 or sys.noutputs != 1:
@@ -89,6 +134,22 @@ def zoh_matrices(twin: DigitalTwin, h: float) -> tuple[np.ndarray, np.ndarray, n
 
     Returns ``Phi (n, n)``, ``Gu (n,)`` and ``Gf (n, 2)`` (inputs ``u`` and the
     two nonlinear forces held constant over the step).
+
+
+    Parameters
+    ----------
+    twin : DigitalTwin
+        Twin whose linear part is discretised.
+    h : float
+        Step (s).
+
+    Examples
+    --------
+    >>> from muarc.ident.experiment import zoh_matrices
+    >>> from muarc.studies.chen2013 import default_twin
+    >>> Phi, Gu, Gf = zoh_matrices(default_twin(), 1e-4)
+    >>> Phi.shape, Gu.shape, Gf.shape
+    ((13, 13), (13,), (13, 2))
     """
     lin = twin.linear
     n = lin.A.shape[0]
@@ -211,6 +272,16 @@ def simulate_closed_loop(
     Returns
     -------
     ClosedLoopRecord
+
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.ident.experiment import pd_controller, simulate_closed_loop
+    >>> from muarc.studies.chen2013 import default_twin
+    >>> rec = simulate_closed_loop(default_twin(), 500, 1e4, pd_controller(), y_ref=np.full(500, 1e-4))
+    >>> rec.y.shape, rec.n_limit, f"{rec.y[-1] * 1e6:.1f} um"
+    ((500,), 0, '147.9 um')
     """
     n_steps = int(n_steps)
     if n_steps < 1 or n_sub < 1:
@@ -288,6 +359,30 @@ def smooth_back_and_forth(
     One stroke out and one back per entry of ``speeds`` (peak velocities,
     m/s); ``travel`` in m, ``dwell`` at each end in s.  Returns ``(yd, vd, ad)``
     sampled at ``fs``.
+
+
+    Parameters
+    ----------
+    fs : float
+        Sampling rate (Hz).
+    speeds : tuple of float
+        Peak velocity of each out-and-back pair (m/s).
+    travel : float
+        Stroke length (m).
+    dwell : float
+        Rest at each end (s).
+
+    Returns
+    -------
+    yd, vd, ad : ndarray
+        Position (m), velocity (m/s) and acceleration (m/s^2).
+
+    Examples
+    --------
+    >>> from muarc.ident.experiment import smooth_back_and_forth
+    >>> yd, vd, ad = smooth_back_and_forth(1000.0, speeds=(0.5,), travel=0.1, dwell=0.01)
+    >>> yd.size, round(float(yd.max()), 3), round(float(vd.max()), 2), float(yd[-1])
+    (896, 0.1, 0.5, 0.0)
     """
     ys, vs, as_ = [], [], []
     pos = 0.0

@@ -44,7 +44,28 @@ __all__ = ["Distortion", "FRFEstimate", "estimate_frf", "measure_frf", "zoh_fact
 
 
 def zoh_factor(omega: np.ndarray, fs: float) -> np.ndarray:
-    """Sample-and-hold factor ``e^{-jwT/2} sinc(wT/2)`` of the first (non-aliased) term."""
+    """Sample-and-hold factor ``e^{-jwT/2} sinc(wT/2)`` of the first (non-aliased) term.
+
+
+    Parameters
+    ----------
+    omega : ndarray
+        Frequencies (rad/s).
+    fs : float
+        Sampling rate (Hz).
+
+    Returns
+    -------
+    ndarray
+        Complex factor (dimensionless), same shape as ``omega``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.ident.frf import zoh_factor
+    >>> np.round(zoh_factor(np.array([0.0, 1000.0]), fs=1e4), 4).tolist()
+    [(1+0j), (0.9983-0.05j)]
+    """
     wt2 = np.asarray(omega, float) / (2.0 * fs)
     return np.exp(-1j * wt2) * np.sinc(wt2 / np.pi)
 
@@ -170,6 +191,21 @@ def estimate_frf(
     Returns
     -------
     FRFEstimate
+
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.ident.experiment import pd_controller, simulate_closed_loop
+    >>> from muarc.ident.frf import estimate_frf
+    >>> from muarc.ident.multisine import multisine
+    >>> from muarc.studies.chen2013 import default_twin
+    >>> ex = multisine(fs=1000.0, n_samples=200, f_min=5.0, f_max=50.0, rms=1.0)
+    >>> rec = simulate_closed_loop(default_twin(), 600, 1000.0, pd_controller(),
+    ...                            u_added=np.tile(ex.signal, 3))
+    >>> est = estimate_frf(rec.u, rec.y_meas, ex, n_transient_periods=1)
+    >>> est.n_periods, f"{abs(est.H[0]):.2e} m per input unit at {est.omega[0]:.1f} rad/s"
+    (2, '1.59e-03 m per input unit at 31.4 rad/s')
     """
     u = finite_1d("u", u)
     y = finite_1d("y", y)
@@ -276,6 +312,17 @@ def measure_frf(
     Returns
     -------
     FRFEstimate, ClosedLoopRecord
+
+
+    Examples
+    --------
+    >>> from muarc.ident.frf import measure_frf
+    >>> from muarc.ident.multisine import multisine
+    >>> from muarc.studies.chen2013 import default_twin
+    >>> ex = multisine(fs=1000.0, n_samples=200, f_min=5.0, f_max=50.0, rms=1.0)
+    >>> est, rec = measure_frf(default_twin(), ex, n_periods=2)
+    >>> est.H.shape, f"{abs(est.H[0]):.2e} m per input unit at {est.omega[0]:.1f} rad/s"
+    ((10,), '1.59e-03 m per input unit at 31.4 rad/s')
     """
     ctrl = pd_controller() if controller is None else controller
     total = int(n_periods) + int(n_transient_periods)

@@ -79,6 +79,14 @@ def line_design(
     -------
     excited, detection : ndarray of int
         Bins excited, and the unexcited bins inside the band.
+
+
+    Examples
+    --------
+    >>> from muarc.ident.multisine import line_design
+    >>> excited, detection = line_design(100, 100.0, 1.0, 10.0)
+    >>> excited.tolist(), detection.size
+    ([1, 2, 3, 4, 5, 6, 7, 8, 9, 10], 0)
     """
     n_samples = check_int("n_samples", n_samples, 4, MultisineDesignError)
     fs = check_real("fs", fs, MultisineDesignError, lo=0.0, unit="Hz")
@@ -130,6 +138,26 @@ def schroeder_phases(lines: np.ndarray, amplitudes: np.ndarray) -> np.ndarray:
 
     ``phi_n = -2 pi sum_{l < n} (n - l) p_l`` over harmonic numbers, with
     ``p_l`` the fraction of the power in bin ``l`` (0 for unexcited bins).
+
+
+    Parameters
+    ----------
+    lines : ndarray
+        Excited DFT bins.
+    amplitudes : ndarray
+        Amplitude of each line (any unit).
+
+    Returns
+    -------
+    ndarray
+        Phases (rad) in ``[0, 2 pi)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.ident.multisine import schroeder_phases
+    >>> schroeder_phases(np.array([1, 2, 3]), np.ones(3)).round(4).tolist()
+    [0.0, 4.1888, 0.0]
     """
     lines = np.asarray(lines, int)
     p = np.asarray(amplitudes, float) ** 2
@@ -240,6 +268,14 @@ def multisine(
     Returns
     -------
     Multisine
+
+
+    Examples
+    --------
+    >>> from muarc.ident.multisine import multisine
+    >>> ex = multisine(fs=1000.0, n_samples=100, f_min=10.0, f_max=100.0, rms=1.0)
+    >>> ex.lines.tolist(), ex.signal.size, round(float(ex.signal.std()), 6)
+    ([1, 2, 3, 4, 5, 6, 7, 8, 9, 10], 100, 1.0)
     """
     n_samples = check_int("n_samples", n_samples, 4, MultisineDesignError)
     fs = check_real("fs", fs, MultisineDesignError, lo=0.0, unit="Hz")

@@ -49,7 +49,29 @@ __all__ = [
 
 
 def fit_percent(H: np.ndarray, H_model: np.ndarray, weight: np.ndarray | None = None) -> float:
-    """NRMSE fit in percent: ``100 (1 - ||w (H - H_model)|| / ||w H||)``."""
+    """NRMSE fit in percent: ``100 (1 - ||w (H - H_model)|| / ||w H||)``.
+
+
+    Parameters
+    ----------
+    H, H_model : ndarray
+        Measured and model responses (same units).
+    weight : ndarray, optional
+        Non-negative weight per point; ones if omitted.
+
+    Returns
+    -------
+    float
+        Fit (%); 100 is a perfect fit.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.ident.ratfit import fit_percent
+    >>> H = np.array([1.0, 1j, -1.0])
+    >>> round(fit_percent(H, 1.01 * H), 6)
+    99.0
+    """
     w = np.ones(len(H)) if weight is None else np.asarray(weight, float)
     return float(100.0 * (1.0 - np.linalg.norm(w * (H - H_model)) / np.linalg.norm(w * H)))
 
@@ -63,6 +85,25 @@ def band_errors(
     """Per band ``[lo, hi]`` (rad/s): max ``|20 log10 |H_model/H||`` (dB) and max phase error.
 
     Returns ``{(lo, hi): (max_db, max_deg)}`` (NaN for an empty band).
+
+
+    Parameters
+    ----------
+    omega : ndarray
+        Frequencies (rad/s).
+    H, H_model : ndarray
+        Measured and model responses (same units).
+    bands : sequence of (float, float)
+        Bands ``(lo, hi)`` (rad/s).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.ident.ratfit import band_errors
+    >>> w = np.array([1.0, 10.0, 100.0]); H = 1 / (1j * w)
+    >>> db, deg = band_errors(w, H, 1.1 * H, [(1.0, 10.0)])[(1.0, 10.0)]
+    >>> round(db, 4), round(deg, 4)
+    (0.8279, 0.0)
     """
     out = {}
     ratio = np.asarray(H_model) / np.asarray(H)
@@ -414,6 +455,16 @@ def fit_rational(
     Returns
     -------
     RationalFit
+
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> from muarc.ident.ratfit import fit_rational
+    >>> w = np.logspace(0, 2, 30); H = ct.tf([10.0], [1.0, 2.0, 10.0])(1j * w)
+    >>> fit = fit_rational(w, H, n_zeros=0, n_poles=2)
+    >>> np.round(fit.poles, 3).tolist(), round(fit.gain, 3), fit.status
+    ([(-1+3j), (-1-3j)], 10.0, 'converged')
     """
     omega = finite_1d("omega", omega)
     H = finite_1d("H", H, complex_ok=True)
@@ -544,6 +595,27 @@ def refine_product(
 
     Returns the refined factors (each keeps its structure and constraints),
     the weighted NRMSE fit (%) of the product and a status string.
+
+
+    Parameters
+    ----------
+    omega : ndarray
+        Frequencies (rad/s).
+    H : ndarray
+        Response the product should fit.
+    fits : sequence of RationalFit
+        Starting factors.
+    variance, weight, band
+        As in :func:`fit_rational`.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> from muarc.ident.ratfit import fit_rational, refine_product
+    >>> w = np.logspace(0, 2, 30); H = ct.tf([10.0], [1.0, 2.0, 10.0])(1j * w)
+    >>> fits, fit_pct, status = refine_product(w, H, [fit_rational(w, H, 0, 2)])
+    >>> len(fits), round(fit_pct, 4), status
+    (1, 100.0, 'converged')
     """
     omega = finite_1d("omega", omega)
     H = finite_1d("H", H, complex_ok=True)
@@ -592,6 +664,32 @@ def refine_factors(
 
     Returns the parameter vector of each factor, the cost history (start,
     end) and a status string.
+
+
+    Parameters
+    ----------
+    omega : ndarray
+        Frequencies (rad/s).
+    H : ndarray
+        Response to fit.
+    factors : sequence of _Factor
+        Internal factor layouts (built from fits by ``_factor_of``).
+    weight : ndarray
+        Weight per point.
+    known : ndarray, optional
+        Known factor of ``H`` (response), ones if omitted.
+    max_nfev : int
+        Function-evaluation budget of the least squares.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> from muarc.ident.ratfit import _factor_of, fit_rational, refine_factors
+    >>> w = np.logspace(0, 2, 30); H = ct.tf([10.0], [1.0, 2.0, 10.0])(1j * w)
+    >>> fit = fit_rational(w, H, n_zeros=0, n_poles=2)
+    >>> xs, cost, status = refine_factors(w, H, [_factor_of(fit)], weight=np.ones(w.size))
+    >>> len(xs), bool(cost[-1] < 1e-10), status
+    (1, True, 'converged')
     """
     s = 1j * np.asarray(omega, float)
     kn = np.ones(len(H), complex) if known is None else np.asarray(known, complex)

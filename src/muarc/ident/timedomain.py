@@ -76,7 +76,30 @@ class RigidBodyEstimate:
 
 
 def filter_lti(sys: ct.LTI, x: np.ndarray, fs: float) -> np.ndarray:
-    """Filter samples of a smooth signal by a continuous SISO system (Tustin, from rest)."""
+    """Filter samples of a smooth signal by a continuous SISO system (Tustin, from rest).
+
+
+    Parameters
+    ----------
+    sys : control LTI
+        Continuous SISO filter.
+    x : ndarray
+        Samples (any unit).
+    fs : float
+        Sampling rate (Hz).
+
+    Returns
+    -------
+    ndarray
+        Filtered samples, same length as ``x``.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> from muarc.ident.timedomain import filter_lti
+    >>> filter_lti(ct.tf([1.0], [0.01, 1.0]), np.ones(5), fs=1000.0).round(4).tolist()
+    [0.0476, 0.1383, 0.2204, 0.2946, 0.3618]
+    """
     tf = ct.tf(sys)
     z, p, k = signal.tf2zpk(np.asarray(tf.num[0][0], float), np.asarray(tf.den[0][0], float))
     return signal.sosfilt(signal.zpk2sos(*signal.bilinear_zpk(z, p, k, fs)), x)
@@ -89,6 +112,24 @@ def held_to_samples(u: np.ndarray) -> np.ndarray:
     ``u_s(t - T/2)``, whose value at ``t_k`` is ``(u[k-1] + u[k]) / 2``.
     Without this, the half-sample shift between the held ``u`` and the
     sampled ``y`` reads as a negative viscous term (-1 % on B at 5 kHz).
+
+
+    Parameters
+    ----------
+    u : ndarray
+        Held values, ``u[k]`` over ``[k, k+1)`` samples.
+
+    Returns
+    -------
+    ndarray
+        Samples of the smooth signal at the sample instants (same unit).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.ident.timedomain import held_to_samples
+    >>> held_to_samples(np.array([0.0, 1.0, 1.0, 1.0])).tolist()
+    [0.0, 0.5, 1.0, 1.0]
     """
     return np.concatenate([u[:1], 0.5 * (u[1:] + u[:-1])])
 
@@ -141,6 +182,20 @@ def fit_rigid_body(
     Returns
     -------
     RigidBodyEstimate
+
+
+    Examples
+    --------
+    >>> from muarc.ident.experiment import pd_controller, simulate_closed_loop
+    >>> from muarc.ident.experiment import smooth_back_and_forth
+    >>> from muarc.ident.timedomain import fit_rigid_body
+    >>> from muarc.studies.chen2013 import default_twin
+    >>> twin, fs = default_twin(), 2000.0
+    >>> yd, _, _ = smooth_back_and_forth(fs, speeds=(0.2,), travel=0.05)
+    >>> rec = simulate_closed_loop(twin, yd.size, fs, pd_controller(), y_ref=yd)
+    >>> est = fit_rigid_body(rec.u, rec.y_meas, fs, beta=twin.params.beta)
+    >>> f"M = {est.M:.3f} kg, Fdis = {est.Fdis:.3f}"  # the twin: M = 0.61, Fdis = 0.1
+    'M = 0.612 kg, Fdis = 0.100'
     """
     u = finite_1d("u", u)
     y = finite_1d("y", y)

@@ -272,6 +272,16 @@ def fit_uncertainty_weight(
     Returns
     -------
     UncertaintyWeight
+
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.ident.uncertainty import fit_uncertainty_weight
+    >>> w = np.logspace(0, 2, 30)
+    >>> wt = fit_uncertainty_weight(w, 0.1 + 0.01 * w, order=1, n_bins=20)
+    >>> wt.order, wt.status, bool(np.all(abs(wt.tf(1j * w)) >= 0.1 + 0.01 * w - 1e-9))
+    (1, 'converged', True)
     """
     omega = finite_1d("omega", omega)
     bound = finite_1d("bound", bound)

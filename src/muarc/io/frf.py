@@ -273,6 +273,26 @@ def read_frf(path: str | os.PathLike) -> FRFData:
     DataFileError
         Any problem with the content, naming the line or the column.
     FileNotFoundError
+
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A ``.csv`` or ``.npz`` file.
+
+    Returns
+    -------
+    FRFData
+        ``omega`` (rad/s) and ``H`` (output units per input unit).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.io import FRFData, read_frf, write_frf
+    >>> _ = write_frf("two_lines.npz", FRFData(omega=np.array([1.0, 2.0]), H=np.array([1j, 0.5])))
+    >>> back = read_frf("two_lines.npz")
+    >>> back.omega.tolist(), back.H.tolist()
+    ([1.0, 2.0], [1j, (0.5+0j)])
     """
     return _frf_from_table(read_table(path))
 
@@ -307,7 +327,30 @@ def as_frf_data(data: object) -> FRFData:
 
 
 def write_frf(path: str | os.PathLike, data: FRFData, *, force: bool = False) -> Path:
-    """Write ``data`` as CSV (``freq_hz,re,im[,var][,coherence]``) or NPZ (by suffix)."""
+    """Write ``data`` as CSV (``freq_hz,re,im[,var][,coherence]``) or NPZ (by suffix).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        Target file; ``.npz`` writes NPZ, anything else CSV.
+    data : FRFData
+        ``omega`` (rad/s) and ``H`` (output units per input unit).
+    force : bool
+        Overwrite an existing file.
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.io import FRFData, write_frf
+    >>> data = FRFData(omega=np.array([2 * np.pi]), H=np.array([0.5 - 0.25j]))
+    >>> write_frf("one_line.csv", data).read_text().splitlines()
+    ['freq_hz,re,im', '1,0.5,-0.25']
+    """
     cols = {"freq_hz": data.freq_hz, "re": data.H.real, "im": data.H.imag}
     if data.variance is not None:
         cols["var"] = data.variance

@@ -196,12 +196,58 @@ def read_time_record(path: str | os.PathLike) -> TimeRecord:
     ------
     DataFileError
         Any problem with the content, naming the line or the column.
+
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A ``.csv`` or ``.npz`` file.
+
+    Returns
+    -------
+    TimeRecord
+        ``u`` (input units), ``y`` (m), ``fs`` (Hz).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.io import TimeRecord, read_time_record, write_time_record
+    >>> rec = TimeRecord(u=np.array([0.0, 1.0, 0.5]), y=np.array([0.0, 1e-6, 2e-6]), fs=1000.0)
+    >>> _ = write_time_record("run.csv", rec)
+    >>> back = read_time_record("run.csv")
+    >>> back.fs, back.y.tolist()
+    (1000.0, [0.0, 1e-06, 2e-06])
     """
     return _record_from_table(read_table(path))
 
 
 def write_time_record(path: str | os.PathLike, rec: TimeRecord, *, force: bool = False) -> Path:
-    """Write ``rec`` as CSV (``u,y_m[,r]`` with ``# fs_hz``) or NPZ (by suffix)."""
+    """Write ``rec`` as CSV (``u,y_m[,r]`` with ``# fs_hz``) or NPZ (by suffix).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        Target file; ``.npz`` writes NPZ, anything else CSV.
+    rec : TimeRecord
+        ``u`` (input units), ``y`` (m), ``fs`` (Hz).
+    force : bool
+        Overwrite an existing file.
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.io import TimeRecord, write_time_record
+    >>> rec = TimeRecord(u=np.array([0.0, 1.0]), y=np.array([0.0, 1e-6]), fs=1000.0)
+    >>> write_time_record("written.npz", rec).name
+    'written.npz'
+    >>> write_time_record("written.csv", rec).read_text().splitlines()[0]
+    '# fs_hz = 1000.0'
+    """
     cols = {"u": rec.u, "y_m": rec.y}
     if rec.r is not None:
         cols["r"] = rec.r

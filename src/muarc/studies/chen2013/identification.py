@@ -267,6 +267,18 @@ def identify_twin(
     Returns
     -------
     TwinIdentification
+
+
+    Examples
+    --------
+    The smallest run still takes a few seconds (FRF at 10 kHz, structured fit,
+    time-domain least squares), so it is not run as a doctest:
+
+    >>> import numpy as np
+    >>> from muarc.studies.chen2013.identification import identify_twin
+    >>> ident = identify_twin(rng=np.random.default_rng(0), quick=True)  # doctest: +SKIP
+    >>> f"M = {ident.M:.2f} kg"  # doctest: +SKIP
+    'M = 0.61 kg'
     """
     twin = default_twin() if twin is None else twin
     rng = np.random.default_rng(0) if rng is None else rng
