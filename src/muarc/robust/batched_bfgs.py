@@ -46,6 +46,28 @@ def batched_bfgs(
         (scalar or one per problem).
     max_step : largest step (∞-norm) tried by the line search.
     stop : optional predicate on true values (subset) that ends a problem early.
+
+
+    Returns
+    -------
+    BfgsState
+        ``state``, updated: ``best_theta`` and ``best_value`` per problem.
+
+    Examples
+    --------
+    Two independent quadratics ``(theta - c)^2`` minimised at once:
+
+    >>> import numpy as np
+    >>> from muarc.robust.batched_bfgs import BfgsState, batched_bfgs
+    >>> c = np.array([[1.0], [-2.0]])
+    >>> def fun(idx, th, need_grad):
+    ...     f = ((th - c[idx]) ** 2).sum(axis=1)
+    ...     return f, f, 2 * (th - c[idx])
+    >>> st = BfgsState(np.zeros((2, 1)), np.zeros((2, 1)), np.full(2, np.inf),
+    ...                np.zeros(2, int), np.zeros(2, bool))
+    >>> st = batched_bfgs(fun, st, max_iter=50, ftol=1e-12)
+    >>> st.best_theta.round(6).ravel().tolist(), st.converged.tolist()
+    ([1.0, -2.0], [True, True])
     """
     th = state.theta
     N, P = th.shape

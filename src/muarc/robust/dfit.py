@@ -227,6 +227,16 @@ def fit_magnitude(
     Returns
     -------
     MagnitudeFit
+
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.dfit import fit_magnitude
+    >>> w = np.logspace(-1, 1, 20)
+    >>> fit = fit_magnitude(w, np.sqrt(1 + w**2), order=1)  # |s + 1| on the grid
+    >>> fit.order, f"{fit.fit_error:.1e}", round(float(fit.system.zeros()[0].real), 2)
+    (1, '9.9e-04', -1.0)
     """
     omega = np.asarray(omega, dtype=float)
     magnitude = np.asarray(magnitude, dtype=float)
@@ -397,6 +407,16 @@ def fit_d_scales(
     Returns
     -------
     DScaleFit
+
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.dfit import fit_d_scales
+    >>> w = np.logspace(-1, 1, 20)
+    >>> fit = fit_d_scales(w, np.c_[np.sqrt(1 + w**2), np.ones_like(w)], [[1, 1], [1, 1]], 1)
+    >>> fit.orders, f"{fit.fit_errors[0]:.1e}"
+    ((1, 0), '9.9e-04')
     """
     bs = BlockStructure.from_matlab(blk)
     omega = np.asarray(omega, dtype=float)
@@ -427,14 +447,68 @@ def fit_d_scales(
 def d_scale_response(
     omega: np.ndarray, blk, fits: Sequence[MagnitudeFit]
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Diagonals of D_l(jω) (length Σc) and D_r(jω) (length Σr), shape (nw, ·)."""
+    """Diagonals of D_l(jω) (length Σc) and D_r(jω) (length Σr), shape (nw, ·).
+
+
+    Parameters
+    ----------
+    omega : ndarray
+        Frequencies (rad/s), shape (nw,).
+    blk : array_like or BlockStructure
+        Block structure (MATLAB ``blk`` convention).
+    fits : sequence of MagnitudeFit
+        One fitted D(s) per block.
+
+    Returns
+    -------
+    Dl, Dr : ndarray
+        Complex diagonals, shapes (nw, Σc) and (nw, Σr).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.dfit import d_scale_response, fit_d_scales
+    >>> w = np.logspace(-1, 1, 20)
+    >>> fit = fit_d_scales(w, np.c_[np.sqrt(1 + w**2), np.ones_like(w)], [[1, 1], [1, 1]], 1)
+    >>> Dl, Dr = d_scale_response(w, [[1, 1], [1, 1]], fit.fits)
+    >>> Dl.shape, Dr.shape, np.abs(Dl[-1]).round(2).tolist()
+    ((20, 2), (20, 2), [10.02, 1.0])
+    """
     bs = BlockStructure.from_matlab(blk)
     resp = np.stack([f(omega) for f in fits], axis=1)  # (nw, nblocks)
     return resp[:, bs.out_index], resp[:, bs.in_index]
 
 
 def scaled_peak(M: np.ndarray, omega: np.ndarray, blk, fits: Sequence[MagnitudeFit]) -> float:
-    """max_ω σ̄(D_l(jω) M(jω) D_r(jω)⁻¹) with rational (fitted) D-scales."""
+    """max_ω σ̄(D_l(jω) M(jω) D_r(jω)⁻¹) with rational (fitted) D-scales.
+
+
+    Parameters
+    ----------
+    M : ndarray
+        Frequency response stack (nw, n, m).
+    omega : ndarray
+        Frequencies (rad/s), shape (nw,).
+    blk : array_like or BlockStructure
+        Block structure.
+    fits : sequence of MagnitudeFit
+        One fitted D(s) per block.
+
+    Returns
+    -------
+    float
+        The peak (the unit of ``M``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.dfit import fit_d_scales, scaled_peak
+    >>> w = np.logspace(-1, 1, 5)
+    >>> M = np.tile(np.array([[0.0, 4.0], [1.0, 0.0]]), (5, 1, 1))
+    >>> fit = fit_d_scales(w, np.c_[np.full(5, 0.5), np.ones(5)], [[1, 1], [1, 1]], 0)
+    >>> round(scaled_peak(M, w, [[1, 1], [1, 1]], fit.fits), 6)  # D = diag(1/2, 1): mu = 2
+    2.0
+    """
     M = np.asarray(M)
     dl, dr = d_scale_response(omega, blk, fits)
     scaled = dl[:, :, None] * M / dr[:, None, :]
@@ -458,6 +532,46 @@ def fit_d_scales_auto(
     next K-step can use; the order is raised from 0 until it is at most
     (1 + tol)·max μ_upper.  If no order up to ``max_order`` reaches it, the
     order with the lowest fitted peak is returned.
+
+
+    Parameters
+    ----------
+    omega : ndarray
+        Frequencies (rad/s), shape (nw,).
+    d_scales : ndarray
+        D magnitude per block, shape (nw, nblocks), last column 1.
+    blk : array_like or BlockStructure
+        Block structure.
+    M : ndarray
+        Frequency response stack (nw, n, m) the D-scales refer to.
+    mu_upper : ndarray or float
+        μ upper bound on the grid (or its peak).
+    tol : float
+        Relative tolerance on the fitted-D peak.
+    max_order : int
+        Largest D order tried.
+    weights : ndarray, optional
+        Fit weight per frequency.
+
+    Returns
+    -------
+    DScaleFit
+        With ``scaled_peak`` set.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.robust.dfit import fit_d_scales_auto
+    >>> from muarc.robust.mu_upper import complex_upper_bound
+    >>> from muarc.robust.musyn import freqresp_arrays
+    >>> w = np.logspace(-1, 1, 20)
+    >>> a, b, c = -np.eye(1), np.array([[1.0, 0.0]]), np.array([[1.0], [0.0]])
+    >>> M = freqresp_arrays(a, b, c, np.array([[0, 2.0], [0.5, 0]]), w)
+    >>> ub = complex_upper_bound(M, BlockStructure.from_matlab([[1, 1], [1, 1]]))
+    >>> fit = fit_d_scales_auto(w, ub.d_scales, [[1, 1], [1, 1]], M, ub.upper)
+    >>> fit.orders, round(fit.scaled_peak, 4), round(float(ub.upper.max()), 4)
+    ((0, 0), 1.6144, 1.6144)
     """
     bs = BlockStructure.from_matlab(blk)
     omega = np.asarray(omega, dtype=float)

@@ -90,6 +90,32 @@ def dg_analysis(
     started from the neighbour's G).  With ``use_g=False`` or no real block, only
     the complex step is made; the G step is only taken where the complex bound
     is at least ``g_level`` times its peak (elsewhere G = 0, still a valid bound).
+
+
+    Parameters
+    ----------
+    M : ndarray
+        Frequency response stack (nw, n, m).
+    bs : BlockStructure
+        Block structure (real blocks get a G scaling).
+    use_g : bool
+        Use G scalings on the real blocks (else the complex bound with D only).
+    g_level : float
+        Relative level for the G summary.
+
+    Returns
+    -------
+    DGAnalysis
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.robust.dgk_scaling import dg_analysis
+    >>> M = np.array([[[1.0, 2.0], [0.5, 1.0]]])
+    >>> an = dg_analysis(M, BlockStructure.from_matlab([[-1, 0], [1, 1]]))
+    >>> an.upper.round(4).tolist(), an.d.round(4).tolist()
+    ([2.0], [[0.5, 1.0]])
     """
     # imported here: muarc.uncertain imports this module (no import cycle)
     from muarc.uncertain.mu_scalings import complex_relaxation, g_step_bound, safe_upper
@@ -275,6 +301,47 @@ def fit_dg(
     ±``h_max`` for the *fitted* D (minimising the left side of (1)), the poles
     of Ĝ_i are optimised too, and the Ĝ_i are polished on the peak of (1);
     without ``M`` the Ĝ_i are linear least-squares fits with log-spaced poles.
+
+
+    Parameters
+    ----------
+    omega : ndarray
+        Frequencies (rad/s), shape (nw,).
+    d : ndarray
+        D magnitudes per block (nw, nblocks).
+    g : ndarray or None
+        Scalar G per block (nw, nblocks), or None (D only).
+    bs : BlockStructure
+        Block structure, performance block last.
+    weights : ndarray
+        Fit weight per frequency.
+    beta : float
+        Level β that ``h = g / β`` refers to.
+    max_d_order, g_poles : int
+        Largest D order and number of poles of the odd G fit.
+    tol, h_max : float
+        Relative fit tolerance and clip of ``|h|``.
+    M : ndarray, optional
+        Stack (nw, n, m) to re-optimise h for the fitted D.
+
+    Returns
+    -------
+    DGFit
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.robust.dgk_scaling import dg_analysis, fit_dg
+    >>> from muarc.robust.musyn import freqresp_arrays
+    >>> w = np.logspace(-1, 1, 20)
+    >>> a, b, c = -np.eye(1), np.array([[1.0, 0.0]]), np.array([[1.0], [0.0]])
+    >>> M = freqresp_arrays(a, b, c, np.array([[0, 2.0], [0.5, 0]]), w)
+    >>> bs = BlockStructure.from_matlab([[-1, 0], [1, 1]])
+    >>> an = dg_analysis(M, bs)
+    >>> fit = fit_dg(w, an.d, an.g, bs, np.ones(w.size), float(an.upper.max()))
+    >>> fit.d_orders, fit.uses_g
+    ((0, 0), True)
     """
     d_fits, w_fits, g_fits = [], [], []
     for i in range(bs.nblocks):
@@ -432,7 +499,40 @@ def _diag(parts: list[ct.StateSpace]) -> ct.StateSpace:
 def dg_scaled_plant(
     P: ct.StateSpace, bs: BlockStructure, fit: DGFit, nmeas: int, ncont: int
 ) -> ct.StateSpace:
-    """Scaled plant P_s of the module docstring (D only when ``fit`` has no G)."""
+    """Scaled plant P_s of the module docstring (D only when ``fit`` has no G).
+
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        Generalized plant, uncertainty and performance channels first.
+    bs : BlockStructure
+        Block structure, performance block last.
+    fit : DGFit
+        Fitted scalings (:func:`fit_dg`).
+    nmeas, ncont : int
+        Number of measurements and controls (last outputs / inputs).
+
+    Returns
+    -------
+    control.StateSpace
+        The scaled plant, same channel counts as ``P``.
+
+    Examples
+    --------
+    Constant scalings D = (2, 1) and no G on a 1-state plant:
+
+    >>> import numpy as np, control as ct
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.robust.dfit import fit_magnitude
+    >>> from muarc.robust.dgk_scaling import DGFit, dg_scaled_plant
+    >>> P = ct.ss([[-1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...           [[0, 0.5, 0], [0.5, 0, 1.0], [0, 1.0, 0]])
+    >>> d = tuple(fit_magnitude(np.logspace(-1, 1, 5), np.full(5, v), 0) for v in (2.0, 1.0))
+    >>> fit = DGFit(d, (None, None), (None, None), beta=1.0)
+    >>> dg_scaled_plant(P, BlockStructure.from_matlab([[-1, 0], [1, 1]]), fit, 1, 1).D.tolist()
+    [[0.0, 1.0, 0.0], [0.25, 0.0, 1.0], [0.0, 1.0, 0.0]]
+    """
     one = ct.ss([], [], [], [[1.0]])
     nz, nw = bs.m_shape
     left, right, corr = [], [], []
@@ -484,7 +584,41 @@ def dg_scaled_plant(
 def scaled_response(
     omega: np.ndarray, M: np.ndarray, bs: BlockStructure, fit: DGFit
 ) -> np.ndarray:
-    """Peak over ω of the left side of (1) with the fitted scalings (a diagnostic)."""
+    """Peak over ω of the left side of (1) with the fitted scalings (a diagnostic).
+
+
+    Parameters
+    ----------
+    omega : ndarray
+        Frequencies (rad/s), shape (nw,).
+    M : ndarray
+        Frequency response stack (nw, n, m).
+    bs : BlockStructure
+        Block structure.
+    fit : DGFit
+        Fitted scalings.
+
+    Returns
+    -------
+    ndarray
+        One value per frequency, shape (nw,).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.robust.dgk_scaling import dg_analysis, fit_dg, scaled_response
+    >>> from muarc.robust.musyn import freqresp_arrays
+    >>> w = np.logspace(-1, 1, 20)
+    >>> a, b, c = -np.eye(1), np.array([[1.0, 0.0]]), np.array([[1.0], [0.0]])
+    >>> M = freqresp_arrays(a, b, c, np.array([[0, 2.0], [0.5, 0]]), w)
+    >>> bs = BlockStructure.from_matlab([[-1, 0], [1, 1]])
+    >>> an = dg_analysis(M, bs)
+    >>> fit = fit_dg(w, an.d, an.g, bs, np.ones(w.size), float(an.upper.max()))
+    >>> r = scaled_response(w, M, bs, fit)
+    >>> r.shape, round(float(r.max()), 4)
+    ((20,), 1.0028)
+    """
     d = np.stack([f(omega) for f in fit.d_fits], axis=1)
     dl, dr = d[:, bs.out_index], d[:, bs.in_index]
     A = dl[:, :, None] * M / dr[:, None, :] / fit.beta

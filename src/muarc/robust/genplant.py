@@ -32,7 +32,28 @@ Arrays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 
 def ss_arrays(sys) -> Arrays:
-    """(A, B, C, D) as float arrays of a StateSpace/TransferFunction/array (static gain)."""
+    """(A, B, C, D) as float arrays of a StateSpace/TransferFunction/array (static gain).
+
+
+    Parameters
+    ----------
+    sys : control.StateSpace, control.TransferFunction or array_like
+        The system (an array is a static gain).
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(A, B, C, D)``.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> [m.shape for m in ss_arrays(ct.tf([1], [1, 1]))]
+    [(1, 1), (1, 1), (1, 1), (1, 1)]
+    >>> [m.shape for m in ss_arrays(2.0)]
+    [(0, 0), (0, 1), (1, 0), (1, 1)]
+    """
     if isinstance(sys, ct.TransferFunction):
         sys = ct.tf2ss(sys)
     if isinstance(sys, ct.StateSpace):
@@ -53,6 +74,30 @@ def lft_lower_arrays(p: Arrays, k: Arrays, nmeas: int, ncont: int) -> Arrays:
     ------
     PartitionError
         If sizes do not match or the loop ``I - D22 Dk`` is singular (ill-posed).
+
+
+    Parameters
+    ----------
+    p : tuple of ndarray
+        ``(A, B, C, D)`` of P.
+    k : tuple of ndarray
+        ``(A, B, C, D)`` of K (``nmeas`` inputs, ``ncont`` outputs).
+    nmeas, ncont : int
+        Number of measurements (last outputs) and controls (last inputs) of P.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(A, B, C, D)`` of the closed loop.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import lft_lower_arrays, ss_arrays
+    >>> P = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
+    >>> a, b, c, d = lft_lower_arrays(ss_arrays(P), ss_arrays(-2.0), 1, 1)  # u = -2 y
+    >>> a.tolist(), b.tolist(), c.tolist()
+    ([[-3.0]], [[1.0]], [[1.0]])
     """
     a, b, c, d = p
     ak, bk, ck, dk = k
@@ -140,6 +185,20 @@ def upper_lft(P, Delta, n_out: int | None = None, n_in: int | None = None) -> ct
         ``n_in x n_out`` (rows = number of closed inputs of P).
     n_out, n_in : int
         Number of first outputs (z_1) and first inputs (w_1) of a StateSpace P.
+
+
+    Returns
+    -------
+    control.StateSpace
+        The closed system on the remaining channels.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> from muarc.robust.genplant import upper_lft
+    >>> P = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], np.zeros((2, 2)))
+    >>> upper_lft(P, 0.5, n_out=1, n_in=1).A.tolist()  # w1 = 0.5 z1: x' = -0.5 x + w2
+    [[-0.5]]
     """
     if isinstance(P, GeneralizedPlant):
         n_out, n_in, sys = P.n_unc_out, P.n_unc_in, P.sys
@@ -306,6 +365,25 @@ def build_generalized_plant(
         External output signal names in channel order.
     connections : optional
         Passed to ``control.interconnect`` (default: connect by signal name).
+
+
+    Returns
+    -------
+    GeneralizedPlant
+        Channels ordered (uncertainty, performance, control/measurement).
+
+    Examples
+    --------
+    A first-order plant with sensor noise ``n`` and the output as performance:
+
+    >>> import control as ct
+    >>> from muarc.robust.genplant import build_generalized_plant
+    >>> G = ct.ss(ct.tf([1], [1, 1]), inputs="u", outputs="y")
+    >>> sensor = ct.summing_junction(["y", "n"], "ym")
+    >>> gp = build_generalized_plant([G, sensor], unc_inputs=[], perf_inputs=["n"],
+    ...     control_inputs=["u"], unc_outputs=[], perf_outputs=["y"], measurements=["ym"])
+    >>> gp.input_names, gp.output_names, gp.nmeas, gp.ncont
+    (('n', 'u'), ('y', 'ym'), 1, 1)
     """
     inplist = [*unc_inputs, *perf_inputs, *control_inputs]
     outlist = [*unc_outputs, *perf_outputs, *measurements]

@@ -65,7 +65,33 @@ def _max_real(acl: np.ndarray) -> float:
 
 
 def loop_is_stable(p_arrays, kk, ny: int, nu: int) -> tuple[bool, float]:
-    """``(stable, max Re pole)`` of ``Fl(P, K)`` (False for an ill-posed loop)."""
+    """``(stable, max Re pole)`` of ``Fl(P, K)`` (False for an ill-posed loop).
+
+
+    Parameters
+    ----------
+    p_arrays : tuple of ndarray
+        ``(A, B, C, D)`` of the plant.
+    kk : tuple of ndarray
+        ``(A, B, C, D)`` of the controller.
+    ny, nu : int
+        Number of measurements and controls.
+
+    Returns
+    -------
+    stable : bool
+    max_real_pole : float
+        Largest real part of the closed-loop poles (rad/s).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_certify import loop_is_stable
+    >>> P = ct.ss([[1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0.0, 0.0], [0.0, 0.0]])
+    >>> loop_is_stable(ss_arrays(P), ss_arrays(-3.0), 1, 1)  # pole 1 - 3
+    (True, -2.0)
+    """
     try:
         acl = lft_lower_arrays(p_arrays, kk, ny, nu)[0]
     except (PartitionError, np.linalg.LinAlgError):
@@ -79,6 +105,26 @@ def loop_norm(a, b, c, d) -> tuple[float, float]:
 
     Falls back to :func:`muarc.robust.norms.hinfnorm_hamiltonian` if AB13DD
     reports a failure.
+
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        State-space matrices.
+
+    Returns
+    -------
+    norm : float
+    peak_omega : float
+        Frequency of the peak (rad/s).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.hinf_certify import loop_norm
+    >>> nrm, w = loop_norm(-np.eye(1), np.eye(1), np.eye(1), np.zeros((1, 1)))  # 1/(s+1)
+    >>> round(nrm, 6), round(w, 6)
+    (1.0, 0.0)
     """
     from muarc.robust.norms import hinfnorm_arrays
 
@@ -86,7 +132,33 @@ def loop_norm(a, b, c, d) -> tuple[float, float]:
 
 
 def certify_loop(p_arrays, kk, ny: int, nu: int) -> LoopCertificate:
-    """Stability and H-inf norm of ``Fl(P, K)`` with ``P`` the original plant."""
+    """Stability and H-inf norm of ``Fl(P, K)`` with ``P`` the original plant.
+
+
+    Parameters
+    ----------
+    p_arrays : tuple of ndarray
+        ``(A, B, C, D)`` of the plant.
+    kk : tuple of ndarray
+        ``(A, B, C, D)`` of the controller, ``u = K y``.
+    ny, nu : int
+        Number of measurements and controls.
+
+    Returns
+    -------
+    LoopCertificate
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_certify import certify_loop
+    >>> P = ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...           [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])
+    >>> cert = certify_loop(ss_arrays(P), ss_arrays(-3.0), 1, 1)
+    >>> cert.stable, round(cert.achieved, 6), cert.peak_omega
+    (True, 3.0, inf)
+    """
     try:
         cl = lft_lower_arrays(p_arrays, kk, ny, nu)
     except (PartitionError, np.linalg.LinAlgError):

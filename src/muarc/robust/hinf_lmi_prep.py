@@ -30,6 +30,33 @@ def _as_matrix(x, name):
 
 
 def check_plant(a, b, c, d, nmeas, ncont):
+    """Validated float ``(A, B, C, D)`` of an LMI H-inf problem (raises on bad input).
+
+    Parameters
+    ----------
+    a, b, c, d : array_like
+        State-space matrices of the plant (at least one state).
+    nmeas, ncont : int
+        Number of measurements (last outputs) and controls (last inputs), each
+        at least 1 and less than the total.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(A, B, C, D)`` as 2-D float arrays.
+
+    Raises
+    ------
+    MuarcInputError
+        Wrong shapes or partition.
+
+    Examples
+    --------
+    >>> from muarc.robust.hinf_lmi_prep import check_plant
+    >>> a, b, c, d = check_plant([[1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0, 1], [1, 0]], 1, 1)
+    >>> a.shape, d.dtype
+    ((1, 1), dtype('float64'))
+    """
     a, b, c, d = (_as_matrix(x, nm) for x, nm in zip((a, b, c, d), "abcd", strict=True))
     n = a.shape[0]
     if a.shape != (n, n) or n == 0:
@@ -84,7 +111,30 @@ def _lqg_balance(a, b1, b2, c1, c2):
 
 
 def recoordinate(p: Scaled, r: np.ndarray) -> Scaled | None:
-    """Plant in coordinates x = T x~ with T = U |L|^(1/4) (R = U L U'): eig(R~) ~ sqrt(eig R)."""
+    """Plant in coordinates x = T x~ with T = U |L|^(1/4) (R = U L U'): eig(R~) ~ sqrt(eig R).
+
+
+    Parameters
+    ----------
+    p : Scaled
+        Scaled plant (:func:`scale_plant`).
+    r : ndarray
+        Symmetric positive definite matrix R (n x n).
+
+    Returns
+    -------
+    Scaled or None
+        The plant in the new coordinates, or None if the change is not worth it.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.hinf_lmi_prep import recoordinate, scale_plant
+    >>> p = scale_plant(np.eye(1), np.ones((1, 3)), np.ones((3, 1)),
+    ...                 np.array([[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]]), 1, 1)
+    >>> recoordinate(p, np.eye(1)) is None  # already well conditioned
+    True
+    """
     w, u = np.linalg.eigh(0.5 * (r + r.T))
     w = np.abs(w)
     if not w.min() > 0 or w.max() / w.min() < 1e4:
@@ -108,7 +158,29 @@ def recoordinate(p: Scaled, r: np.ndarray) -> Scaled | None:
 
 
 def null_basis(m, n_rows):
-    """Orthonormal basis (n_rows x k) of ker(m)."""
+    """Orthonormal basis (n_rows x k) of ker(m).
+
+
+    Parameters
+    ----------
+    m : ndarray
+        Matrix with ``n_rows`` columns.
+    n_rows : int
+        Dimension of the space (rows of the basis).
+
+    Returns
+    -------
+    ndarray
+        Orthonormal columns spanning ``ker(m)``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.hinf_lmi_prep import null_basis
+    >>> z = null_basis(np.array([[1.0, 1.0]]), 2)
+    >>> z.shape, round(abs(float(z[0, 0])), 4)
+    ((2, 1), 0.7071)
+    """
     if m.size == 0:
         return np.eye(n_rows)
     return sla.null_space(m, rcond=1e-10 * max(1.0, np.linalg.norm(m, 2)))
@@ -131,6 +203,30 @@ class Scaled:
 
 
 def scale_plant(a, b, c, d, nmeas, ncont) -> Scaled:
+    """Balanced, time-scaled plant with unit-norm control and measurement channels.
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        State-space matrices of the plant.
+    nmeas, ncont : int
+        Number of measurements and controls.
+
+    Returns
+    -------
+    Scaled
+        Partitioned matrices with the scalings ``w0`` (rad/s), ``su``, ``sy``
+        and ``gscale`` that map the result back.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.hinf_lmi_prep import scale_plant
+    >>> p = scale_plant(np.array([[-4.0]]), np.ones((1, 3)), np.ones((3, 1)),
+    ...                 np.array([[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]]), 1, 1)
+    >>> p.w0, p.b1.shape, p.b2.shape
+    (4.0, (1, 2), (1, 1))
+    """
     nw, nz = b.shape[1] - ncont, c.shape[0] - nmeas
     a, b, c = _balance(a, b, c)
     # time scale: geometric mean of the extreme nonzero |eigenvalues| of A

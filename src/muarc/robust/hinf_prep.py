@@ -17,7 +17,28 @@ __all__ = ["balance_states", "jw_axis_mask", "jw_rank_drop", "pbh_rank_drop", "s
 
 
 def balance_states(a, b, c):
-    """Diagonal state scaling ``(D^-1 A D, D^-1 B, C D)`` balancing ``[A B; C 0]``."""
+    """Diagonal state scaling ``(D^-1 A D, D^-1 B, C D)`` balancing ``[A B; C 0]``.
+
+
+    Parameters
+    ----------
+    a, b, c : ndarray
+        State-space matrices.
+
+    Returns
+    -------
+    a, b, c : ndarray
+        The balanced matrices (same transfer function).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.hinf_prep import balance_states
+    >>> a, b, c = balance_states(np.array([[-1.0, 1e4], [0.0, -2.0]]), np.ones((2, 1)),
+    ...                          np.ones((1, 2)))
+    >>> a.tolist(), b.ravel().tolist(), c.ravel().tolist()
+    ([[-1.0, 10.0], [0.0, -2.0]], [0.01, 10.0], [100.0, 0.1])
+    """
     if a.shape[0] == 0:
         return a, b, c
     try:
@@ -43,6 +64,29 @@ def jw_axis_mask(a: np.ndarray, ev: np.ndarray | None = None) -> tuple[np.ndarra
     integrator, computed as +-1e-8 ||A||) is caught, while a simple unstable
     pole at +1e-3 next to a pole at -1e6 (error ~1e-10) is not; the second
     term takes modes damped below 1e-8 as undamped.
+
+
+    Parameters
+    ----------
+    a : ndarray
+        Square matrix.
+    ev : ndarray, optional
+        Its eigenvalues, if already known.
+
+    Returns
+    -------
+    ev : ndarray
+        Eigenvalues of ``a``.
+    mask : ndarray of bool
+        True where the eigenvalue is on the imaginary axis.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.hinf_prep import jw_axis_mask
+    >>> ev, on = jw_axis_mask(np.diag([-1.0, 0.0]))
+    >>> ev.real.tolist(), on.tolist()
+    ([-1.0, 0.0], [False, True])
     """
     if ev is None:
         ev, wl, vr = sla.eig(a, left=True, right=True)
@@ -61,6 +105,30 @@ def shift_jw_poles(a, shift):
     The eigenvalues selected are those of :func:`jw_axis_mask`; ``Z1`` is an
     orthonormal basis of their invariant subspace (ordered real Schur form).
     Default ``eps`` (``shift=None``): 1e-3 x the smallest nonzero |eigenvalue|.
+
+
+    Parameters
+    ----------
+    a : ndarray
+        Square matrix.
+    shift : float or None
+        ``eps``; None picks a default from the size of ``a``.
+
+    Returns
+    -------
+    a_shifted : ndarray
+    eps : float
+        The shift used.
+    moved : tuple of complex
+        The eigenvalues that were on the axis.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.hinf_prep import shift_jw_poles
+    >>> a_s, eps, moved = shift_jw_poles(np.array([[0.0, 1.0], [-1.0, 0.0]]), None)
+    >>> np.linalg.eigvals(a_s).real.round(6).tolist(), eps, moved
+    ([-0.001, -0.001], 0.001, (1j, -1j))
     """
     n = a.shape[0]
     if shift is not None:
@@ -105,6 +173,24 @@ def pbh_rank_drop(a, m, side):
     ||a||)`` are stable and skipped (relative to the mode: a slow stable pole
     of a stiff plant is not mistaken for an unstable one).  Returns None if
     every such mode passes.
+
+
+    Parameters
+    ----------
+    a : ndarray
+        Square matrix.
+    m : ndarray
+        Input matrix (side ``"right"``: stabilisability) or output matrix
+        (side ``"left"``: detectability).
+    side : str
+        ``"left"`` or ``"right"``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.hinf_prep import pbh_rank_drop
+    >>> complex(pbh_rank_drop(np.diag([1.0, -1.0]), np.array([[0.0], [1.0]]), "right"))
+    (1+0j)
     """
     n = a.shape[0]
     if n == 0:
@@ -146,6 +232,32 @@ def jw_rank_drop(a, m, side):
     eigenvector test ``||m v|| <= 1e-6 ||m||`` (``||v|| = 1``): with fast
     D-scale zeros (~1e6 rad/s) ``||a||`` is so large that the singular-value test
     alone flags a weakly but genuinely observable integrator.
+
+
+    Parameters
+    ----------
+    a : ndarray
+        Square matrix (n x n).
+    m : ndarray
+        Output matrix (side "left": ``[A - lam I; m]``) or input matrix
+        (side "right": ``[A - lam I, m]``).
+    side : str
+        ``"left"`` or ``"right"``.
+
+    Returns
+    -------
+    complex or None
+        The first such eigenvalue, None if there is none.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.hinf_prep import jw_rank_drop
+    >>> a = np.array([[0.0, 1.0], [-1.0, 0.0]])  # poles +-1j
+    >>> jw_rank_drop(a, np.array([[1.0, 0.0]]), "left") is None  # observable
+    True
+    >>> jw_rank_drop(a, np.zeros((1, 2)), "left")
+    1j
     """
     n = a.shape[0]
     if n == 0:

@@ -66,7 +66,26 @@ class Regularization:
 
 
 def freq_scale(a, b, c, d) -> float:
-    """Median over the plant's frequency range of sigma_max(C (jwI - A)^-1 B + D)."""
+    """Median over the plant's frequency range of sigma_max(C (jwI - A)^-1 B + D).
+
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        State-space matrices.
+
+    Returns
+    -------
+    float
+        The median gain (output units per input unit).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.hinf_regularize import freq_scale
+    >>> round(freq_scale(-np.eye(1), np.eye(1), np.eye(1), np.zeros((1, 1))), 6)  # 1/(s+1)
+    0.707107
+    """
     n = a.shape[0]
     mags = np.abs(np.linalg.eigvals(a)) if n else np.zeros(0)
     mags = mags[mags > 1e-8 * max(1.0, float(np.max(mags, initial=1.0)))]
@@ -87,6 +106,34 @@ def augment(arrays, ny: int, nu: int, reg: Regularization, rel: float):
     """Plant with the regularising channels of ``reg`` at relative size ``rel``.
 
     Channel order: inputs ``[w, w_eps, w_x, u]``, outputs ``[z, z_eps, z_x, y]``.
+
+
+    Parameters
+    ----------
+    arrays : tuple of ndarray
+        ``(A, B, C, D)`` of the (balanced) plant.
+    ny, nu : int
+        Number of measurements and controls.
+    reg : Regularization
+        Channels to add (:func:`plan_regularization`).
+    rel : float
+        Relative size ``epsilon / scale``.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(A, B, C, D)`` with the added channels.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_regularize import augment, plan_regularization
+    >>> from muarc.robust.hinf_riccati import regularity_defects
+    >>> P = ss_arrays(ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0, 0], [0, 0]]))
+    >>> reg, bal = plan_regularization(P, 1, 1, regularity_defects(*P, 1, 1))
+    >>> [m.shape for m in augment(bal, 1, 1, reg, 1e-2)]  # one more z and one more w
+    [(1, 1), (1, 3), (3, 1), (3, 3)]
     """
     a, b, c, d = arrays
     n = a.shape[0]
@@ -162,6 +209,27 @@ def plan_regularization(arrays, ny: int, nu: int, defects) -> tuple[Regularizati
     u / w channels alone leave an imaginary-axis zero, and only along the modes
     that cause it (an identity would also disturb the well-posed modes, e.g. a
     slow pole, and make gamma_eps scale like 1 / eps).
+
+
+    Parameters
+    ----------
+    arrays : tuple of ndarray
+        ``(A, B, C, D)`` of the plant.
+    ny, nu : int
+        Number of measurements and controls.
+    defects : sequence of HinfAssumptionError
+        Violated assumptions (:func:`muarc.robust.hinf_riccati.regularity_defects`).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_regularize import plan_regularization
+    >>> from muarc.robust.hinf_riccati import regularity_defects
+    >>> P = ss_arrays(ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0, 0], [0, 0]]))
+    >>> reg, bal = plan_regularization(P, 1, 1, regularity_defects(*P, 1, 1))
+    >>> reg.describe()
+    'z += eps*u (D12), y += eps*w (D21)'
     """
     a, b, c, d = arrays
     a, b, c = balance_states(a, b, c)

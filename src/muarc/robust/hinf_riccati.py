@@ -123,7 +123,32 @@ def _jw_zero_defects(a, b1, b2, c1, c2, nw, nz, nu, ny):
 
 
 def regularity_defects(a, b, c, d, ny, nu, balance=True) -> list[HinfAssumptionError]:
-    """Every violated regularity assumption (rank D12, rank D21, jw zeros of P12 / P21)."""
+    """Every violated regularity assumption (rank D12, rank D21, jw zeros of P12 / P21).
+
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        State-space matrices of the plant.
+    ny, nu : int
+        Number of measurements and controls.
+    balance : bool
+        Balance the states before the imaginary-axis tests.
+
+    Returns
+    -------
+    list of HinfAssumptionError
+        Empty for a regular problem.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_riccati import regularity_defects
+    >>> P = ss_arrays(ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0, 0], [0, 0]]))
+    >>> [e.assumption for e in regularity_defects(*P, 1, 1)]
+    ['rank_D12', 'rank_D21']
+    """
     if balance:
         a, b, c = balance_states(a, b, c)
     nw, nz = b.shape[1] - nu, c.shape[0] - ny
@@ -139,6 +164,40 @@ def prepare_problem(arrays, ny, nu, shift, balance, check_jw=True) -> HinfProble
 
     ``check_jw=False`` skips the (tolerance-based) imaginary-axis-zero tests, for
     an attempt on a nearly singular problem.
+
+
+    Parameters
+    ----------
+    arrays : tuple of ndarray
+        ``(A, B, C, D)`` of a regular plant.
+    ny, nu : int
+        Number of measurements and controls.
+    shift : float or None
+        Imaginary-axis pole shift (None: default).
+    balance : bool
+        Balance the states first.
+    check_jw : bool
+        Test for imaginary-axis zeros of P12 / P21.
+
+    Returns
+    -------
+    HinfProblem
+
+    Raises
+    ------
+    HinfAssumptionError
+        The first violated regularity assumption.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_riccati import prepare_problem
+    >>> P = ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...           [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])
+    >>> pr = prepare_problem(ss_arrays(P), 1, 1, 0.0, True)
+    >>> pr.nw, pr.nz, pr.nu, pr.ny
+    (2, 2, 1, 1)
     """
     a, b, c, d = arrays
     nw, nz = b.shape[1] - nu, c.shape[0] - ny
@@ -166,7 +225,35 @@ def prepare_problem(arrays, ny, nu, shift, balance, check_jw=True) -> HinfProble
 
 
 def riccati_test(pr: HinfProblem, g: float):
-    """Glover-Doyle existence test at gamma = g; returns (ok, reason, data)."""
+    """Glover-Doyle existence test at gamma = g; returns (ok, reason, data).
+
+
+    Parameters
+    ----------
+    pr : HinfProblem
+        Prepared problem (:func:`prepare_problem`).
+    g : float
+        Level gamma.
+
+    Returns
+    -------
+    ok : bool
+    reason : str
+        Why the test failed ("" if ok).
+    data : dict
+        Riccati solutions for :func:`riccati_controller`.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_riccati import prepare_problem, riccati_test
+    >>> P = ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...           [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])
+    >>> pr = prepare_problem(ss_arrays(P), 1, 1, 0.0, True)
+    >>> riccati_test(pr, 3.0)[0], riccati_test(pr, 2.0)[0]  # optimum 1 + sqrt(3)
+    (True, False)
+    """
     if g <= pr.parrott * (1.0 + 1e-12):
         return False, "gamma <= Parrott bound of D11", None
     a, b1, b2, c1, c2, d11 = pr.a, pr.b1, pr.b2, pr.c1, pr.c2, pr.d11
@@ -205,7 +292,35 @@ def riccati_test(pr: HinfProblem, g: float):
 
 
 def riccati_controller(pr: HinfProblem, g: float, dat) -> tuple:
-    """Central controller (ZDG Thm. 17.1 with Q = 0), original u/y coordinates."""
+    """Central controller (ZDG Thm. 17.1 with Q = 0), original u/y coordinates.
+
+
+    Parameters
+    ----------
+    pr : HinfProblem
+        Prepared problem (:func:`prepare_problem`).
+    g : float
+        Level gamma, feasible by :func:`riccati_test`.
+    dat : dict
+        The data returned by :func:`riccati_test` at ``g``.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(A, B, C, D)`` of the controller, ``u = K y``.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_riccati import prepare_problem, riccati_controller, riccati_test
+    >>> P = ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...           [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])
+    >>> pr = prepare_problem(ss_arrays(P), 1, 1, 0.0, True)
+    >>> ok, why, dat = riccati_test(pr, 3.0)
+    >>> [round(float(m[0, 0]), 4) for m in riccati_controller(pr, 3.0, dat)]
+    [-14.2655, 12.8912, -2.6712, 0.0]
+    """
     a, b1, b2, c1, c2, d11 = pr.a, pr.b1, pr.b2, pr.c1, pr.c2, pr.d11
     nw, nz, nu, ny, n = pr.nw, pr.nz, pr.nu, pr.ny, pr.a.shape[0]
     x, y = dat["x"], dat["y"]
@@ -252,6 +367,25 @@ def slycot_solve(pr: HinfProblem, g: float):
 
     Returns ``(ok, reason, (ak, bk, ck, dk))``; ``ok`` needs the SB10FD
     controller to stabilise the plant it was computed for.
+
+
+    Parameters
+    ----------
+    pr : HinfProblem
+        Prepared problem (:func:`prepare_problem`).
+    g : float
+        Level gamma.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_riccati import prepare_problem, slycot_solve
+    >>> P = ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...           [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])
+    >>> ok, why, kk = slycot_solve(prepare_problem(ss_arrays(P), 1, 1, 0.0, True), 3.0)
+    >>> ok, kk[0].shape
+    (True, (1, 1))
     """
     from slycot import sb10fd
 

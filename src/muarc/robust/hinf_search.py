@@ -80,6 +80,48 @@ def gamma_search(
     ------
     HinfInfeasibleError
         ``gamma_max`` is not feasible, or nothing feasible up to ``max_up`` x start.
+
+
+    Parameters
+    ----------
+    solve : callable
+        ``solve(gamma) -> (ok, reason, kk, info)`` (:func:`muarc.robust.hinf_solve.solver`).
+    p_orig : tuple of ndarray
+        ``(A, B, C, D)`` of the original plant (for certification).
+    ny, nu : int
+        Number of measurements and controls.
+    name : str
+        Solver name recorded in the outcome.
+    lo : float
+        Known lower bound of gamma.
+    gamma_max : float or None
+        Upper end of the search (None: walk up from a start).
+    gamma_tol : float
+        Relative bracket width at which the search stops.
+    verify_norm : bool
+        Certify each feasible controller on ``p_orig``.
+    history : list
+        Appended with ``(gamma, feasible)`` pairs.
+    g_start, max_up, floor, walk : float
+        Start, largest level tried, lowest level, and upward step factor.
+
+    Returns
+    -------
+    SearchOutcome
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_riccati import prepare_problem
+    >>> from muarc.robust.hinf_search import gamma_search
+    >>> from muarc.robust.hinf_solve import solver
+    >>> P = ss_arrays(ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...                     [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]]))
+    >>> out = gamma_search(solver(prepare_problem(P, 1, 1, 0.0, True), "riccati"), P, 1, 1,
+    ...     name="riccati", lo=0.0, gamma_max=None, gamma_tol=1e-3, verify_norm=True, history=[])
+    >>> round(out.level, 3)  # 1 + sqrt(3)
+    2.732
     """
     reasons: dict[float, str] = {}
     cache: dict[float, tuple] = {}

@@ -64,6 +64,31 @@ class Candidate:
 # fixed-gamma solvers
 # ---------------------------------------------------------------------------
 def solver(pr: HinfProblem, method: str):
+    """``solve(gamma) -> (ok, reason, kk, info)`` for one method on a prepared problem.
+
+    Parameters
+    ----------
+    pr : HinfProblem
+        Prepared problem.
+    method : str
+        ``"riccati"``, ``"slycot"`` or ``"both"``.
+
+    Returns
+    -------
+    callable
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_riccati import prepare_problem
+    >>> from muarc.robust.hinf_solve import solver
+    >>> P = ss_arrays(ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...                     [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]]))
+    >>> solve = solver(prepare_problem(P, 1, 1, 0.0, True), "riccati")
+    >>> solve(3.0)[0], solve(2.0)[0]
+    (True, False)
+    """
     def ric(g):
         ok, why, dat = riccati_test(pr, g)
         if not ok:
@@ -177,6 +202,41 @@ def regular_solve(syn, orig, ny, nu, method, shift, balance, gamma_tol, gmin, gm
     above the original's optimum.  ``check_jw=False``: the imaginary-axis-zero
     tests are skipped (an attempt on a nearly singular problem; the search then
     gives up at 1e8 x its start).
+
+
+    Parameters
+    ----------
+    syn, orig : tuple of ndarray
+        ``(A, B, C, D)`` of the plant synthesised on and of the original plant.
+    ny, nu : int
+        Number of measurements and controls.
+    method : str
+        ``"riccati"`` or ``"slycot"``.
+    shift : float or None
+        Imaginary-axis pole shift.
+    balance : bool
+        Balance the states.
+    gamma_tol : float
+        Relative bracket width.
+    gmin, gmax : float or None
+        Bounds of the search.
+    history, notes : list
+        Appended with the search history and notes.
+    walk : float
+        Upward step factor of the search.
+    check_jw : bool
+        Test for imaginary-axis zeros.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_solve import regular_solve
+    >>> P = ss_arrays(ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...                     [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]]))
+    >>> c = regular_solve(P, P, 1, 1, "riccati", None, True, 1e-3, None, None, [], [])
+    >>> round(c.level, 3), c.status
+    (2.732, 'optimal')
     """
     max_up = 1e12 if check_jw else 1e8
     args = (orig, ny, nu, gamma_tol, gmin, gmax, history, notes, walk, max_up)
@@ -250,6 +310,37 @@ def _cross_check(best, method, syn, orig, ny, nu, balance, gamma_tol, gmin, hist
 # ---------------------------------------------------------------------------
 def regularized_solve(orig, ny, nu, defects, method, shift, balance, gamma_tol, gmin, gmax,
                        history, notes, diag) -> Candidate | None:  # fmt: skip
+    """Best certified candidate over the epsilon schedule of a singular problem.
+
+    Parameters
+    ----------
+    orig : tuple of ndarray
+        ``(A, B, C, D)`` of the singular plant.
+    ny, nu : int
+        Number of measurements and controls.
+    defects : sequence of HinfAssumptionError
+        Its violated assumptions.
+    method, shift, balance, gamma_tol, gmin, gmax, history, notes
+        As in :func:`regular_solve`.
+    diag : dict
+        Filled with diagnostics of the schedule.
+
+    Returns
+    -------
+    Candidate or None
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_riccati import regularity_defects
+    >>> from muarc.robust.hinf_solve import regularized_solve
+    >>> P = ss_arrays(ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [1.0]], [[0, 0], [0, 0]]))
+    >>> c = regularized_solve(P, 1, 1, regularity_defects(*P, 1, 1), "riccati", None, True,
+    ...                       1e-2, None, None, [], [], {})
+    >>> c.status, c.cert.stable
+    ('regularized', True)
+    """
     reg, bal = plan_regularization(orig, ny, nu, defects)
     trail: list[tuple[float, float, float]] = []
     best: Candidate | None = None
@@ -309,6 +400,38 @@ def regularized_solve(orig, ny, nu, defects, method, shift, balance, gamma_tol, 
 # LMI route
 # ---------------------------------------------------------------------------
 def lmi_solve(orig, ny, nu, gmax, options, notes, strict: bool) -> Candidate | None:
+    """Candidate from the LMI synthesis (cvxpy), certified on the original plant.
+
+    Parameters
+    ----------
+    orig : tuple of ndarray
+        ``(A, B, C, D)`` of the plant.
+    ny, nu : int
+        Number of measurements and controls.
+    gmax : float or None
+        Largest acceptable gamma.
+    options : mapping or None
+        Keyword options of :func:`muarc.robust.hinf_lmi.hinf_lmi_synthesis`.
+    notes : list of str
+        Appended with a note on the solve.
+    strict : bool
+        Raise (ImportError, HinfNumericalError) instead of returning None.
+
+    Returns
+    -------
+    Candidate or None
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf_solve import lmi_solve
+    >>> P = ss_arrays(ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...                     [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]]))
+    >>> c = lmi_solve(P, 1, 1, None, None, [], strict=True)
+    >>> round(c.level, 3), c.status  # 1 + sqrt(3)
+    (2.732, 'lmi')
+    """
     try:
         from muarc.robust.hinf_lmi import hinf_lmi_synthesis
     except ImportError as exc:

@@ -85,7 +85,32 @@ def _feasible(cp, M: np.ndarray, bs: BlockStructure, beta: float, solver: str | 
 
 
 def lmi_feasible(M: np.ndarray, blk, beta: float, solver: str | None = "CLARABEL") -> bool:
-    """True if the D,G LMI certifies μ(M) ≤ β (one cvxpy solve)."""
+    """True if the D,G LMI certifies μ(M) ≤ β (one cvxpy solve).
+
+
+    Parameters
+    ----------
+    M : ndarray
+        Matrix (n x m).
+    blk : array_like or BlockStructure
+        Block structure.
+    beta : float
+        Level to certify.
+    solver : str or None
+        cvxpy solver name.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.mu_lmi import lmi_feasible
+    >>> M = np.array([[1.0, 2.0], [0.5, 1.0]])  # mu = 2 for two 1x1 blocks
+    >>> lmi_feasible(M, [[1, 1], [1, 1]], 2.01), lmi_feasible(M, [[1, 1], [1, 1]], 1.9)
+    (True, False)
+    """
     cp = _cvxpy()
     bs = BlockStructure.from_matlab(blk)
     M = np.asarray(M, dtype=complex)

@@ -116,6 +116,23 @@ def power_lower_bound(
     max_iter : iterations per restart.
     tol : relative change of β at which an iteration is considered converged.
     init_b : optional (nw, m) starting input vector (e.g. from the upper bound).
+
+
+    Returns
+    -------
+    LowerResult
+        ``lower`` (nw,) and the destabilising ``delta`` per frequency.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.robust.mu_lower import power_lower_bound
+    >>> M = np.array([[[1.0, 2.0], [0.5, 1.0]]])
+    >>> r = power_lower_bound(M, BlockStructure.from_matlab([[1, 1], [1, 1]]),
+    ...                       np.random.default_rng(0))
+    >>> r.lower.round(6).tolist(), r.converged.tolist()
+    ([2.0], [True])
     """
     M = np.asarray(M, dtype=complex)
     nw, n, m = M.shape

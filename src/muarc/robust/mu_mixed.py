@@ -243,6 +243,17 @@ def mixed_upper_bound(
     MixedUpperResult
         ``upper`` with its certificate ``(D_left, D_right, G)`` in the
         coordinates of M: Mᴴ X_l M + j(G M − Mᴴ Gᴴ) ≼ upper² X_r, X = Dᴴ D.
+
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.robust.mu_mixed import mixed_upper_bound
+    >>> M = np.array([[[1.0, 2.0], [0.5, 1.0]]])
+    >>> r = mixed_upper_bound(M, BlockStructure.from_matlab([[-1, 0], [1, 1]]))
+    >>> r.upper.round(4).tolist()
+    [2.0]
     """
     from muarc.robust.mussv import _unit_scale  # lazy: mussv imports this module
 

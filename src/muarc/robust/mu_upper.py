@@ -55,6 +55,30 @@ def osborne_log_scales(M: np.ndarray, bs: BlockStructure, sweeps: int = 8) -> np
 
     Minimises Σ_ij e^{2(s_i − s_j)} ‖M_ij‖_F² by exact coordinate steps
     e^{4 s_i} = Σ_j e^{2 s_j} B_ji² / Σ_j e^{−2 s_j} B_ij²  (j ≠ i).
+
+
+    Parameters
+    ----------
+    M : ndarray
+        Stack (nw, n, m).
+    bs : BlockStructure
+        Block structure.
+    sweeps : int
+        Balancing sweeps.
+
+    Returns
+    -------
+    ndarray
+        Natural-log scalings, shape (nw, nblocks).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.robust.mu_upper import osborne_log_scales
+    >>> M = np.array([[[1.0, 2.0], [0.5, 1.0]]])
+    >>> osborne_log_scales(M, BlockStructure.from_matlab([[1, 1], [1, 1]])).round(4).tolist()
+    [[-0.6931, 0.0]]
     """
     nw = M.shape[0]
     nb = bs.nblocks
@@ -311,6 +335,22 @@ def complex_upper_bound(
     bs : block structure.
     tol : relative tolerance of the bound (golden section: log d interval).
     max_iter : BFGS iterations per smoothing stage.
+
+
+    Returns
+    -------
+    ComplexUpperResult
+        ``upper`` (nw,) and the D-scales per frequency.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.robust.mu_upper import complex_upper_bound
+    >>> M = np.array([[[1.0, 2.0], [0.5, 1.0]]])
+    >>> r = complex_upper_bound(M, BlockStructure.from_matlab([[1, 1], [1, 1]]))
+    >>> r.upper.round(6).tolist(), r.d_scales.round(4).tolist()
+    ([2.0], [[0.5, 1.0]])
     """
     M = np.asarray(M, dtype=complex)
     nw = M.shape[0]

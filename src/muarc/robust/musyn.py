@@ -153,7 +153,29 @@ class MusynResult:
 # helpers (numpy kernels)
 # ----------------------------------------------------------------------------
 def freqresp_arrays(a, b, c, d, omega: np.ndarray) -> np.ndarray:
-    """Frequency response C (jωI − A)⁻¹ B + D, shape (nw, ny, nu)."""
+    """Frequency response C (jωI − A)⁻¹ B + D, shape (nw, ny, nu).
+
+
+    Parameters
+    ----------
+    a, b, c, d : array_like
+        State-space matrices.
+    omega : ndarray
+        Frequencies (rad/s), shape (nw,).
+
+    Returns
+    -------
+    ndarray
+        Complex response (nw, ny, nu).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.musyn import freqresp_arrays
+    >>> one = np.ones((1, 1))
+    >>> freqresp_arrays(-one, one, one, 0 * one, np.array([0.0, 1.0])).ravel().tolist()
+    [(1+0j), (0.5-0.5j)]
+    """
     omega = np.asarray(omega, dtype=float)
     n = a.shape[0]
     if n == 0:
@@ -167,7 +189,31 @@ def freqresp_arrays(a, b, c, d, omega: np.ndarray) -> np.ndarray:
 def closed_loop_response(
     p_resp: np.ndarray, k_resp: np.ndarray, nmeas: int, ncont: int
 ) -> np.ndarray:
-    """Fl(P, K)(jω) = P11 + P12 K (I − P22 K)⁻¹ P21 from frequency responses."""
+    """Fl(P, K)(jω) = P11 + P12 K (I − P22 K)⁻¹ P21 from frequency responses.
+
+
+    Parameters
+    ----------
+    p_resp : ndarray
+        Plant response (nw, ny_p, nu_p).
+    k_resp : ndarray
+        Controller response (nw, ncont, nmeas).
+    nmeas, ncont : int
+        Number of measurements and controls.
+
+    Returns
+    -------
+    ndarray
+        Closed-loop response (nw, ny_p - nmeas, nu_p - ncont).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.musyn import closed_loop_response
+    >>> p = np.array([[[0.0, 1.0], [1.0, 1.0]]])  # z = u, y = w + u
+    >>> closed_loop_response(p, np.array([[[-0.5]]]), 1, 1).round(4).tolist()  # u = -y / 2
+    [[[-0.3333]]]
+    """
     nz = p_resp.shape[1] - nmeas
     nwi = p_resp.shape[2] - ncont
     p11 = p_resp[:, :nz, :nwi]
@@ -182,7 +228,28 @@ def closed_loop_response(
 
 
 def default_omega(sys: ct.StateSpace, n: int = 150) -> np.ndarray:
-    """Log-spaced grid (rad/s) covering the plant's poles and zeros by a decade."""
+    """Log-spaced grid (rad/s) covering the plant's poles and zeros by a decade.
+
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        The plant.
+    n : int
+        Number of points.
+
+    Returns
+    -------
+    ndarray
+        Frequencies (rad/s).
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.musyn import default_omega
+    >>> default_omega(ct.ss(ct.tf([1], [1, 1])), n=5).round(3).tolist()
+    [0.1, 0.316, 1.0, 3.162, 10.0]
+    """
     a = ss_arrays(sys)[0]
     mags = np.abs(np.linalg.eigvals(a)) if a.size else np.zeros(0)
     mags = mags[mags > 1e-8 * max(1.0, float(np.max(mags, initial=1.0)))]
@@ -229,7 +296,38 @@ def _block_diag_ss(parts: Sequence[ct.StateSpace]) -> ct.StateSpace:
 def scale_plant(
     sys: ct.StateSpace, bs: BlockStructure, d_fit: DScaleFit, nmeas: int, ncont: int
 ) -> ct.StateSpace:
-    """D-scaled plant diag(D_l, I_y) P diag(D_r⁻¹, I_u)."""
+    """D-scaled plant diag(D_l, I_y) P diag(D_r⁻¹, I_u).
+
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Generalized plant.
+    bs : BlockStructure
+        Block structure (performance block last).
+    d_fit : DScaleFit
+        Fitted D-scales.
+    nmeas, ncont : int
+        Number of measurements and controls.
+
+    Returns
+    -------
+    control.StateSpace
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.robust.dfit import fit_d_scales
+    >>> from muarc.robust.musyn import scale_plant
+    >>> P = ct.ss([[-1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...           [[0, 0.5, 0], [0.5, 0, 1.0], [0, 1.0, 0]])
+    >>> w, blk = np.logspace(-1, 1, 5), [[1, 1], [1, 1]]
+    >>> fit = fit_d_scales(w, np.c_[np.full(5, 2.0), np.ones(5)], blk, 0)
+    >>> Ps = scale_plant(P, BlockStructure.from_matlab(blk), fit, 1, 1)
+    >>> float(Ps.C[0, 0]), float(Ps.B[0, 0])  # D = 2 on the first output, 1/2 on the first input
+    (2.0, 0.5)
+    """
     one = ct.ss([], [], [], [[1.0]])
     left = [d_fit.fits[i].system for i in bs.out_index] + [one] * nmeas
     right = [d_fit.fits[i].inverse for i in bs.in_index] + [one] * ncont
@@ -407,6 +505,16 @@ def musyn(
     :func:`muarc.uncertain.musyn` (D-G-K iteration; its blocks come from the
     model, so ``blk`` must be None), which returns the same ``.K``,
     ``.mu_peak`` and ``.history``.
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> from muarc.robust.musyn import musyn
+    >>> P = ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...           [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])
+    >>> r = musyn(P, 1, 1, [[1, 1], [1, 1]], omega=np.geomspace(0.1, 10.0, 10), max_iter=2)
+    >>> round(r.mu_peak, 4), r.status, r.K.nstates
+    (2.7323, 'converged', 1)
     """
     if hasattr(P, "_musyn_uncertain"):  # an uncertain plant: D-G-K (it binds itself)
         if blk is not None:

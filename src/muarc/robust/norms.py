@@ -58,6 +58,33 @@ def hinfnorm_arrays(a, b, c, d, *, stable: bool | None = None, rtol: float = 1e-
     """H-inf norm ``(norm, omega)`` of a continuous-time ``(A, B, C, D)`` (numpy kernel).
 
     ``stable=True`` skips the stability test; ``(inf, nan)`` if unstable.
+
+
+    Parameters
+    ----------
+    a, b, c, d : array_like
+        State-space matrices.
+    stable : bool, optional
+        Known stability (skips the check).
+    rtol : float
+        Relative tolerance of the bisection.
+    max_iter : int
+        Iteration limit.
+
+    Returns
+    -------
+    norm : float
+    omega : float
+        Peak frequency (rad/s).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.norms import hinfnorm_arrays
+    >>> a, b = np.array([[0, 1.0], [-1.0, -0.2]]), np.array([[0], [1.0]])
+    >>> nrm, w = hinfnorm_arrays(a, b, np.array([[1.0, 0]]), np.zeros((1, 1)))
+    >>> round(nrm, 4), round(w, 4)  # 1 / (2 zeta sqrt(1 - zeta^2)), zeta = 0.1
+    (5.0252, 0.9899)
     """
     n = a.shape[0]
     dn = float(np.linalg.norm(d, 2)) if d.size else 0.0

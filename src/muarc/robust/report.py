@@ -127,6 +127,28 @@ def refine_grid(omega: np.ndarray, poles: np.ndarray, zeta_max: float = 0.3) -> 
     A pole ``p = -zeta w_n + j w_d`` with damping ``zeta <= zeta_max`` gives a
     peak of half-power width about ``2 |Re p|``; points are placed at
     ``w_d + k |Re p|``, ``k = -3 .. 3`` (inside the grid's span only).
+
+
+    Parameters
+    ----------
+    omega : ndarray
+        Frequencies (rad/s).
+    poles : ndarray
+        Poles (rad/s) of the system.
+    zeta_max : float
+        Largest damping ratio counted as lightly damped.
+
+    Returns
+    -------
+    ndarray
+        Sorted frequencies (rad/s).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.report import refine_grid
+    >>> refine_grid(np.array([1.0, 10.0]), np.array([-0.05 + 3j, -0.05 - 3j])).size
+    17
     """
     omega = np.asarray(omega, dtype=float)
     p = np.asarray(poles)
@@ -155,6 +177,29 @@ def exact_rs_peak(
     over all ω is the H∞ norm of M_11 = Fl(P, K) restricted to the uncertainty
     channels (Hamiltonian bisection, :func:`muarc.robust.norms.hinfnorm`).
     Returns None for other structures; ``(inf, nan)`` if the loop is unstable.
+
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Generalized plant.
+    K : control.StateSpace
+        Controller, ``u = K y``.
+    bs : BlockStructure
+        All blocks, performance last.
+    nmeas, ncont : int
+        Number of measurements and controls.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.robust.report import exact_rs_peak
+    >>> P = ct.ss([[-1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [-1.0]],
+    ...           [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])
+    >>> K = ct.ss([], [], [], [[0.5]])
+    >>> exact_rs_peak(P, K, BlockStructure.from_matlab([[1, 1], [1, 1]]), 1, 1)  # 1/(s + 1.5)
+    (0.6666666666666666, 0.0)
     """
     from muarc.robust.norms import hinfnorm
 

@@ -161,6 +161,18 @@ def musyn_rs_target(
     ------
     RsTargetError
         Bad options, or the target is not met even at ρ_min.
+
+
+    Examples
+    --------
+    >>> import numpy as np, control as ct
+    >>> from muarc.robust.rs_target import musyn_rs_target
+    >>> P = ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...           [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])
+    >>> r = musyn_rs_target(P, 1, 1, [[1, 1], [1, 1]], rs_target=0.5, n_bisect=2, max_iter=1,
+    ...                     omega=np.geomspace(0.1, 10.0, 10), search_points=10, d_order=0)
+    >>> r.status, r.rho, round(r.rs_margin, 3)
+    ('upper_bound_feasible', 1.0, 1.732)
     """
     t_start = time.perf_counter()
     lo, hi = (float(v) for v in rho_bounds)
