@@ -121,6 +121,25 @@ def append(parts: Sequence[Realization]) -> Realization:
 
     Channel order of the result: inputs [w_1 … w_k, u_1 … u_k], outputs
     [z_1 … z_k, y_1 … y_k].
+
+
+    Parameters
+    ----------
+    parts : sequence of Realization
+        The parts.
+
+    Returns
+    -------
+    Realization
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain.lft import Realization, append
+    >>> r1 = Realization.static(np.array([[0.0, 1.0], [1.0, 2.0]]), nw=1, nz=1)
+    >>> r = append([r1, Realization.static(np.array([[3.0]]))])
+    >>> (r.nw, r.nz, r.nu, r.ny), r.d.tolist()
+    ((1, 1, 2, 2), [[0.0, 1.0, 0.0], [1.0, 2.0, 0.0], [0.0, 0.0, 3.0]])
     """
     dt = np.result_type(*[p.dtype for p in parts])
     a = sla.block_diag(*[p.a for p in parts]).astype(dt) if parts else np.zeros((0, 0))
@@ -154,6 +173,26 @@ def connect(
     ------
     IllPosedError
         If the algebraic loop ``I − Q D_yu`` is singular.
+
+
+    Parameters
+    ----------
+    r : Realization
+        The realisation.
+    Q, R, S, T : ndarray
+        Interconnection matrices.
+
+    Returns
+    -------
+    Realization
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain.lft import Realization, connect
+    >>> one, zero = np.eye(1), np.zeros((1, 1))
+    >>> connect(Realization.static(2.0 * one), zero, one, one, zero).d.tolist()  # u = v, y_ext = y
+    [[2.0]]
     """
     nw, nz = r.nw, r.nz
     A = r.a
@@ -176,7 +215,28 @@ def connect(
 
 
 def permute(r: Realization, w_perm: np.ndarray, z_perm: np.ndarray) -> Realization:
-    """Reorder the Δ channels: new w_k = old w[w_perm[k]], new z_k = old z[z_perm[k]]."""
+    """Reorder the Δ channels: new w_k = old w[w_perm[k]], new z_k = old z[z_perm[k]].
+
+
+    Parameters
+    ----------
+    r : Realization
+        The realisation.
+    w_perm, z_perm : ndarray of int
+        Permutations of the Δ inputs and outputs.
+
+    Returns
+    -------
+    Realization
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain.lft import Realization, permute
+    >>> r = Realization.static(np.array([[1.0, 2.0], [3.0, 4.0]]), nw=2, nz=2)
+    >>> permute(r, np.array([1, 0]), np.array([0, 1])).d.tolist()
+    [[2.0, 1.0], [4.0, 3.0]]
+    """
     nw, nz = r.nw, r.nz
     cols = np.concatenate([np.asarray(w_perm, int), np.arange(nw, r.b.shape[1])])
     rows = np.concatenate([np.asarray(z_perm, int), np.arange(nz, r.c.shape[0])])
@@ -197,6 +257,30 @@ def close_inputs(r: Realization, w_idx: np.ndarray, z_idx: np.ndarray, K: np.nda
     ------
     IllPosedError
         If ``I − D_zw[z_idx, w_idx] K`` is singular (the LFT is not defined there).
+
+
+    Parameters
+    ----------
+    r : Realization
+        The realisation.
+    w_idx, z_idx : ndarray of int
+        Δ inputs and outputs that are closed.
+    K : ndarray
+        Static gain (len(w_idx) x len(z_idx)).
+
+    Returns
+    -------
+    Realization
+        With the remaining Δ channels.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain.lft import Realization, close_inputs
+    >>> r = Realization.static(np.array([[0.0, 1.0], [1.0, 2.0]]), nw=1, nz=1)  # z = u, y = w + 2u
+    >>> c = close_inputs(r, np.array([0]), np.array([0]), np.array([[0.5]]))
+    >>> c.nw, c.d.tolist()
+    (0, [[2.5]])
     """
     nw, nz = r.nw, r.nz
     w_idx, z_idx = np.asarray(w_idx, int), np.asarray(z_idx, int)
@@ -223,7 +307,30 @@ def close_inputs(r: Realization, w_idx: np.ndarray, z_idx: np.ndarray, K: np.nda
 
 
 def lower_lft(r: Realization, w_idx, z_idx, k: Realization) -> Realization:
-    """Close w[w_idx] = K z[z_idx] with a dynamic K (states appended after R's)."""
+    """Close w[w_idx] = K z[z_idx] with a dynamic K (states appended after R's).
+
+
+    Parameters
+    ----------
+    r : Realization
+        The realisation.
+    w_idx, z_idx : sequence of int
+        Channels closed by ``k``.
+    k : Realization
+        The dynamic gain.
+
+    Returns
+    -------
+    Realization
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain.lft import Realization, lower_lft
+    >>> r = Realization.static(np.array([[0.0, 1.0], [1.0, 2.0]]), nw=1, nz=1)
+    >>> lower_lft(r, [0], [0], Realization.static(np.array([[0.5]]))).d.tolist()
+    [[2.5]]
+    """
     w_idx, z_idx = np.asarray(w_idx, int), np.asarray(z_idx, int)
     nw, nz = r.nw, r.nz
     wk = np.setdiff1d(np.arange(nw), w_idx)
@@ -256,6 +363,23 @@ def inverse(r: Realization) -> Realization:
 
     With D_yu invertible, y = C_y x + D_yw w + D_yu u gives
     u = D_yu⁻¹ (y − C_y x − D_yw w); substitute into the state and z equations.
+
+
+    Parameters
+    ----------
+    r : Realization
+        The realisation (square u/y part).
+
+    Returns
+    -------
+    Realization
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain.lft import Realization, inverse
+    >>> inverse(Realization.static(np.array([[4.0]]))).d.tolist()
+    [[0.25]]
     """
     nw, nz = r.nw, r.nz
     Bw, Bu = r.b[:, :nw], r.b[:, nw:]
@@ -276,7 +400,28 @@ def inverse(r: Realization) -> Realization:
 
 
 def static_value(r: Realization, delta: np.ndarray) -> np.ndarray:
-    """F_u(D, Δ) for a static realisation and a full (nw × nz) Δ matrix."""
+    """F_u(D, Δ) for a static realisation and a full (nw × nz) Δ matrix.
+
+
+    Parameters
+    ----------
+    r : Realization
+        Static realisation (no states).
+    delta : ndarray
+        Δ (nw x nz).
+
+    Returns
+    -------
+    ndarray
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain.lft import Realization, static_value
+    >>> r = Realization.static(np.array([[0.0, 1.0], [1.0, 2.0]]), nw=1, nz=1)  # z = u, y = w + 2u
+    >>> static_value(r, np.array([[0.5]])).tolist()
+    [[2.5]]
+    """
     d = r.d
     nw, nz = r.nw, r.nz
     if nw == 0 and nz == 0:
@@ -289,7 +434,28 @@ def static_value(r: Realization, delta: np.ndarray) -> np.ndarray:
 
 
 def freqresp(a, b, c, d, omega: np.ndarray) -> np.ndarray:
-    """(nw, p, m) complex response C (jωI − A)⁻¹ B + D; ω = inf gives D."""
+    """(nw, p, m) complex response C (jωI − A)⁻¹ B + D; ω = inf gives D.
+
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        State-space matrices.
+    omega : ndarray
+        Frequencies (rad/s).
+
+    Returns
+    -------
+    ndarray
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain.lft import freqresp
+    >>> one = np.eye(1)
+    >>> freqresp(-one, one, one, 0 * one, np.array([0.0, 1.0, np.inf])).ravel().tolist()
+    [(1+0j), (0.5-0.5j), 0j]
+    """
     omega = np.asarray(omega, dtype=float)
     n = a.shape[0]
     out = np.empty((omega.size, c.shape[0], b.shape[1]), dtype=complex)
@@ -346,6 +512,19 @@ def reduce_scalar_channels(
     other rows/columns of [[A, B], [C, D]] (states and other Δ channels
     included) as its outputs/inputs.  Returns the reduced realisation with the
     block's channels moved to the end of the Δ channels and its new size.
+
+
+    Examples
+    --------
+    The second channel of δ·I_2 neither feeds nor sees anything:
+
+    >>> import numpy as np
+    >>> from muarc.uncertain.lft import Realization, reduce_scalar_channels
+    >>> d = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    >>> red, removed = reduce_scalar_channels(Realization.static(d, nw=2, nz=2), np.arange(2),
+    ...                                       np.arange(2))
+    >>> removed, red.nw, red.nz
+    (1, 1, 1)
     """
     m = r.full()
     nx = r.nx

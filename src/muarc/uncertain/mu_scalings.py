@@ -51,6 +51,26 @@ def safe_upper(M: np.ndarray, bs: BlockStructure) -> UpperBound:
     when μ = 0 drives D to overflow, e.g. M(j∞) = 0).  The stack is then solved
     one frequency at a time, and a frequency that still fails gets the plain
     bound μ ≤ σ̄(M) with D = I, G = 0.  Non-finite results are replaced likewise.
+
+
+    Parameters
+    ----------
+    M : ndarray
+        Stack (nw, n, m).
+    bs : BlockStructure
+
+    Returns
+    -------
+    UpperBound
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.uncertain.mu_scalings import safe_upper
+    >>> M = np.array([[[1.0, 2.0], [0.5, 1.0]]])
+    >>> safe_upper(M, BlockStructure.from_matlab([[-1, 0], [1, 1]])).upper.round(4).tolist()
+    [2.0]
     """
     M = np.asarray(M, dtype=complex)
     nw, n, m = M.shape
@@ -96,12 +116,46 @@ def safe_upper(M: np.ndarray, bs: BlockStructure) -> UpperBound:
 
 
 def complex_relaxation(bs: BlockStructure) -> BlockStructure:
-    """Every real scalar block δ·I_k replaced by a complex scalar (a larger Δ set)."""
+    """Every real scalar block δ·I_k replaced by a complex scalar (a larger Δ set).
+
+
+    Parameters
+    ----------
+    bs : BlockStructure
+
+    Returns
+    -------
+    BlockStructure
+
+    Examples
+    --------
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.uncertain.mu_scalings import complex_relaxation
+    >>> complex_relaxation(BlockStructure.from_matlab([[-2, 0], [1, 1]])).to_matlab().tolist()
+    [[2, 0], [1, 1]]
+    """
     return BlockStructure(tuple(ComplexScalarBlock(b.rows) if b.is_real else b for b in bs.blocks))
 
 
 def fast_relaxation(bs: BlockStructure) -> BlockStructure:
-    """Real → complex, and repeated scalars k > 1 → full k×k blocks (cheapest valid bound)."""
+    """Real → complex, and repeated scalars k > 1 → full k×k blocks (cheapest valid bound).
+
+
+    Parameters
+    ----------
+    bs : BlockStructure
+
+    Returns
+    -------
+    BlockStructure
+
+    Examples
+    --------
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.uncertain.mu_scalings import fast_relaxation
+    >>> fast_relaxation(BlockStructure.from_matlab([[-2, 0], [1, 1]])).to_matlab().tolist()
+    [[2, 2], [1, 1]]
+    """
     out = []
     for b in bs.blocks:
         if b.is_scalar and b.rows > 1:
@@ -116,7 +170,33 @@ def fast_relaxation(bs: BlockStructure) -> BlockStructure:
 def fixed_scaling_bound(
     M: np.ndarray, D_left: np.ndarray, D_right: np.ndarray, G: np.ndarray | None
 ) -> np.ndarray:
-    """β(D, G) for a stack M (nw, n, m) and scalings broadcastable to it (see module doc)."""
+    """β(D, G) for a stack M (nw, n, m) and scalings broadcastable to it (see module doc).
+
+
+    Parameters
+    ----------
+    M : ndarray
+        Stack (nw, n, m).
+    D_left, D_right : ndarray
+        Scalings.
+    G : ndarray or None
+        G scaling (None: D only).
+
+    Returns
+    -------
+    ndarray
+        The bound per frequency, shape (nw,).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain.mu_scalings import fixed_scaling_bound
+    >>> M, D = np.array([[[1.0, 2.0], [0.5, 1.0]]]), np.diag([0.5, 1.0])
+    >>> fixed_scaling_bound(M, np.eye(2), np.eye(2), None).round(4).tolist()
+    [2.5]
+    >>> fixed_scaling_bound(M, D, D, None).round(4).tolist()
+    [2.0]
+    """
     M = np.asarray(M, dtype=complex)
     if M.ndim == 2:
         M = M[None]
@@ -224,6 +304,31 @@ def g_step_bound(
     Returns
     -------
     (beta, D_left, D_right, G) with G in the coordinates of M.
+
+
+    Parameters
+    ----------
+    M : ndarray
+        Matrix (n x m).
+    D_left, D_right : ndarray
+        Starting D-scaling.
+    bs : BlockStructure
+    polish_d : bool
+        Polish D locally too.
+    max_iter : int
+        Iteration limit.
+    G0 : ndarray, optional
+        Starting G.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.uncertain.mu_scalings import g_step_bound
+    >>> M, D = np.array([[1.0, 2.0], [0.5, 1.0]]), np.diag([0.5, 1.0])
+    >>> beta, Dl, Dr, G = g_step_bound(M, D, D, BlockStructure.from_matlab([[-1, 0], [1, 1]]))
+    >>> round(beta, 4)
+    2.0
     """
     M = np.asarray(M, dtype=complex)
     A0 = D_left @ M @ np.linalg.inv(D_right)

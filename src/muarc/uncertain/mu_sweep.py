@@ -63,6 +63,28 @@ def default_grid(a: np.ndarray, n: int = 60, zeta_max: float = 0.3) -> np.ndarra
 
     Every pole with damping ≤ ``zeta_max`` adds 9 points at ω_d + k·|Re p|,
     k = −4…4 (its half-power band is about 2|Re p| wide).
+
+
+    Parameters
+    ----------
+    a : ndarray
+        State matrix.
+    n : int
+        Number of log-spaced points.
+    zeta_max : float
+        Largest damping ratio counted as a resonance.
+
+    Returns
+    -------
+    ndarray
+        Frequencies (rad/s), sorted.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain.mu_sweep import default_grid
+    >>> default_grid(np.array([[-1.0]]), n=5).round(3).tolist()
+    [0.0, 0.1, 0.316, 1.0, 3.162, 10.0]
     """
     ev = np.linalg.eigvals(a) if a.size else np.zeros(0, complex)
     mags = np.abs(ev)
@@ -378,6 +400,18 @@ def mu_upper_sweep(
     Returns
     -------
     SweepResult
+
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.blocks import BlockStructure
+    >>> from muarc.uncertain.mu_sweep import mu_upper_sweep
+    >>> def mfun(w):  # M(jw) = [[1/(jw + 1), 0.5], [0.5, 0]]
+    ...     return np.array([[[1 / (1j * x + 1), 0.5], [0.5, 0.0]] for x in w])
+    >>> sw = mu_upper_sweep(mfun, np.geomspace(0.1, 10, 8), BlockStructure.from_matlab([[1, 1], [1, 1]]))
+    >>> round(sw.peak, 4)  # (1 + sqrt(2)) / 2 at w = 0
+    1.2071
     """
     pb = MuProblem(bs)
     sw = Sweep(mfun, pb, bs.m_shape, window=0.5)

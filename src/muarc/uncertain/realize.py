@@ -32,7 +32,29 @@ def _allpass_factor(phase: float, w0: float) -> tuple[float, float]:
 
 
 def allpass_vector(v: np.ndarray, w0: float) -> Realization:
-    """Column n×1 stable system F(s) with F(jω₀) = v and |F_i(jω)| = |v_i| for all ω."""
+    """Column n×1 stable system F(s) with F(jω₀) = v and |F_i(jω)| = |v_i| for all ω.
+
+
+    Parameters
+    ----------
+    v : ndarray
+        Complex vector (n,).
+    w0 : float
+        Interpolation frequency (rad/s).
+
+    Returns
+    -------
+    Realization
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain.lft import freqresp
+    >>> from muarc.uncertain.realize import allpass_vector
+    >>> r = allpass_vector(np.array([1.0, 1j]), 2.0)
+    >>> bool(np.abs(freqresp(r.a, r.b, r.c, r.d, np.array([2.0])) - [[[1.0], [1j]]]).max() < 1e-12)
+    True
+    """
     v = np.asarray(v, dtype=complex).ravel()
     n = v.size
     poles, rows_c, d = [], [], np.zeros((n, 1))
@@ -61,6 +83,28 @@ def interpolating_delta(delta0: np.ndarray, w0: float) -> Realization:
     ω₀ = 0 or inf (or a real Δ₀) gives the constant real Δ₀.  A Δ₀ of higher rank
     is realised from its leading singular triple (σ̄ unchanged, Δ(jω₀) equal to
     that rank-one part).
+
+
+    Parameters
+    ----------
+    delta0 : ndarray
+        Complex matrix (ny x nu).
+    w0 : float
+        Interpolation frequency (rad/s).
+
+    Returns
+    -------
+    Realization
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain.lft import freqresp
+    >>> from muarc.uncertain.realize import interpolating_delta
+    >>> d = interpolating_delta(np.array([[0.5j]]), 1.0)
+    >>> h = freqresp(d.a, d.b, d.c, d.d, np.array([1.0, 10.0])).ravel()
+    >>> round(float(h[0].imag), 6), round(float(abs(h[1])), 6)  # 0.5j at w0, |.| = 0.5 everywhere
+    (0.5, 0.5)
     """
     delta0 = np.atleast_2d(np.asarray(delta0, dtype=complex))
     ny, nu = delta0.shape
@@ -91,6 +135,32 @@ def random_ltidyn(
     The gain is ``bound·u`` with u uniform on [0, 1]; the direction is a random
     real matrix of unit spectral norm; ``order`` = 1 multiplies it by
     ±(α − s)/(α + s) with α log-uniform on [wmin, wmax] (order 0: static).
+
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    ny, nu : int
+        Size of Δ.
+    bound : float
+        Bound on the H-inf norm.
+    order : int
+        Order of the all-pass part.
+    wmin, wmax : float
+        Range of its pole frequencies (rad/s).
+
+    Returns
+    -------
+    Realization
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain.lft import freqresp
+    >>> from muarc.uncertain.realize import random_ltidyn
+    >>> d = random_ltidyn(np.random.default_rng(0), 1, 1, 0.5, 2, 0.1, 10.0)
+    >>> bool(abs(freqresp(d.a, d.b, d.c, d.d, np.logspace(-2, 3, 200))).max() <= 0.5)
+    True
     """
     D0 = rng.standard_normal((ny, nu))
     nrm = float(np.linalg.norm(D0, 2))

@@ -362,6 +362,26 @@ def assemble(rows: Sequence[Sequence[Any]]) -> UMat:
 
     All pieces of one block row must have the same number of rows, all pieces of
     one block column the same number of columns.
+
+
+    Parameters
+    ----------
+    rows : sequence of sequence
+        Blocks, row by row.
+
+    Returns
+    -------
+    UMat
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.uncertain import ureal
+    >>> from muarc.uncertain.umat import assemble
+    >>> k = ureal("k", 2.0, percentage=10)
+    >>> B = assemble([[k, 1.0], [np.zeros((1, 1)), k]])
+    >>> B.shape, B.nominal.tolist()
+    ((2, 2), [[2.0, 1.0], [0.0, 2.0]])
     """
     pieces = [[_piece(x) for x in row] for row in rows]
     if not pieces or not pieces[0]:

@@ -56,7 +56,31 @@ class DeltaBlock:
 
 
 def merge_atoms(*groups: dict[str, Atom]) -> dict[str, Atom]:
-    """Union of name → atom maps; two different atoms with one name are an error."""
+    """Union of name → atom maps; two different atoms with one name are an error.
+
+
+    Parameters
+    ----------
+    *groups : dict
+        Maps name -> atom.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    AtomConflictError
+        Two different atoms share a name.
+
+    Examples
+    --------
+    >>> from muarc.uncertain import ureal
+    >>> from muarc.uncertain.uncertain_base import merge_atoms
+    >>> k, m = ureal("k", 2.0, percentage=10), ureal("m", 1.0, plusminus=0.1)
+    >>> sorted(merge_atoms({"k": k}, {"m": m, "k": k}))
+    ['k', 'm']
+    """
     out: dict[str, Atom] = {}
     for g in groups:
         for name, atom in g.items():
@@ -79,7 +103,33 @@ def _offsets(blocks: tuple[DeltaBlock, ...]) -> tuple[np.ndarray, np.ndarray]:
 def canonical(
     r: Realization, blocks: tuple[DeltaBlock, ...], reduce: bool = True
 ) -> tuple[Realization, tuple[DeltaBlock, ...]]:
-    """Merge, reduce and sort the Δ blocks of ``r`` (see the module docstring)."""
+    """Merge, reduce and sort the Δ blocks of ``r`` (see the module docstring).
+
+
+    Parameters
+    ----------
+    r : Realization
+        The realisation.
+    blocks : tuple of DeltaBlock
+        Its Δ blocks.
+    reduce : bool
+        Remove channels that do not matter.
+
+    Returns
+    -------
+    tuple
+        ``(realisation, blocks)``.
+
+    Examples
+    --------
+    >>> from muarc.uncertain import umat, ureal
+    >>> from muarc.uncertain.uncertain_base import canonical
+    >>> k = ureal("k", 2.0, percentage=10)
+    >>> A = umat([[k, k]])
+    >>> r, blocks = canonical(A.realization, A.blocks)
+    >>> r.nw, [(b.name, b.rows, b.cols) for b in blocks]
+    (1, [('k', 1, 1)])
+    """
     merge_atoms(*[{b.name: b.atom} for b in blocks])  # conflict check
     wo, zo = _offsets(blocks)
     names = sorted({b.name for b in blocks})
