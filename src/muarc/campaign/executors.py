@@ -39,7 +39,20 @@ BatchFunction = Callable[[Any, np.ndarray], dict]
 
 
 def default_workers() -> int:
-    """One worker per core available to this process."""
+    """One worker per core available to this process.
+
+
+    Returns
+    -------
+    int
+        At least 1.
+
+    Examples
+    --------
+    >>> from muarc.campaign.executors import default_workers
+    >>> default_workers() >= 1
+    True
+    """
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # not on Linux
@@ -163,6 +176,30 @@ def open_executor(
         cluster without workers, or ``scheduler`` given without Dask installed.
     ValueError
         ``workers < 1``.
+
+
+    Parameters
+    ----------
+    workers : int, optional
+        Number of local workers (1: serial, in this process).
+    scheduler : str, optional
+        Address of an existing Dask scheduler.
+    connect_timeout : float
+        Seconds to wait for the scheduler.
+    retries : int
+        Connection attempts.
+    stream : text stream, optional
+        Where progress and notes go.
+
+    Returns
+    -------
+    SerialExecutor or DaskExecutor
+
+    Examples
+    --------
+    >>> from muarc.campaign.executors import open_executor
+    >>> type(open_executor(workers=1)).__name__
+    'SerialExecutor'
     """
     stream = sys.stderr if stream is None else stream
     if workers is not None and (

@@ -72,6 +72,33 @@ def plot_scatter(
     """A metric against each varied parameter (one panel each), coloured by group.
 
     ``params``: ``{name: (values, unit)}``; ``groups``: ``{label: boolean mask}``.
+
+
+    Parameters
+    ----------
+    path : Path
+        Image file to write.
+    params : mapping
+        ``{name: (values, unit)}`` of the varied parameters.
+    y : ndarray
+        Metric per run.
+    metric, unit : str
+        Name and unit of the metric.
+    groups : mapping, optional
+        ``{label: boolean mask}``.
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.campaign.figures import plot_scatter
+    >>> plot_scatter("s.png", {"a": (np.array([1.0, 2.0, 3.0]), "")}, np.array([1.0, 4.0, 9.0]),
+    ...              "eM", "um").name
+    's.png'
     """
     plt = _plt()
     n = len(params)
@@ -125,6 +152,33 @@ def plot_heatmaps(
 
     ``panels``: ``{panel title: (median ratio, win fraction)}``, both of shape
     ``(len(y), len(x))``; a ratio < 1 (blue) means the first value is better.
+
+
+    Parameters
+    ----------
+    path : Path
+        Image file to write.
+    x, y : sequence of float
+        Values of the two heat-map parameters.
+    panels : mapping
+        ``{panel title: (median ratio, win fraction)}``, both of shape
+        ``(len(y), len(x))``; a ratio < 1 (blue) means the first value is better.
+    xlabel, ylabel, title, ratio_label : str
+        Labels.
+
+    Returns
+    -------
+    Path
+        The written file.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.campaign.figures import plot_heatmaps
+    >>> panels = {"all": (np.array([[0.5, 2.0]]), np.array([[1.0, 0.0]]))}
+    >>> plot_heatmaps("h.png", [1.0, 2.0], [1.0], panels, xlabel="jmax", ylabel="amax",
+    ...               title="A/B", ratio_label="eM ratio").name
+    'h.png'
     """
     plt = _plt()
     from matplotlib.colors import LogNorm

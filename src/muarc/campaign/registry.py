@@ -130,7 +130,25 @@ _PROVIDERS_LOADED = False
 
 
 def register_case(case: Case) -> Case:
-    """Register ``case`` under ``case.name`` (a later registration replaces it)."""
+    """Register ``case`` under ``case.name`` (a later registration replaces it).
+
+
+    Parameters
+    ----------
+    case : Case
+
+    Returns
+    -------
+    Case
+        ``case`` itself.
+
+    Examples
+    --------
+    >>> from muarc.campaign.registry import Case, register_case
+    >>> case = Case("doc-register", lambda s, p, seed: {"y": 2.0}, settings={}, metrics=("y",))
+    >>> register_case(case) is case
+    True
+    """
     if not isinstance(case, Case):
         raise MuarcTypeError(f"register_case expects a Case, got {type(case).__name__}")
     _CASES[case.name] = case
@@ -138,7 +156,24 @@ def register_case(case: Case) -> Case:
 
 
 def register_campaigns(folder: str | Path) -> None:
-    """Ship every ``*.toml`` in ``folder`` as a campaign named after the file's stem."""
+    """Ship every ``*.toml`` in ``folder`` as a campaign named after the file's stem.
+
+
+    Parameters
+    ----------
+    folder : str or Path
+        Folder of campaign TOML files.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from muarc.campaign.registry import register_campaigns, shipped_campaigns
+    >>> Path("shipped").mkdir()
+    >>> _ = Path("shipped", "doc-sweep.toml").write_text('case = "doc-line"')
+    >>> register_campaigns("shipped")
+    >>> shipped_campaigns()["doc-sweep"].name
+    'doc-sweep.toml'
+    """
     p = Path(folder)
     if p not in _CAMPAIGN_DIRS:
         _CAMPAIGN_DIRS.append(p)
@@ -149,6 +184,18 @@ def load_providers() -> list[str]:
 
     A provider that fails to import is skipped (its name is returned with
     the error, ``"name: error"``), so one broken plug-in does not hide the others.
+
+
+    Returns
+    -------
+    list of str
+        Module names imported (depends on the installed distributions).
+
+    Examples
+    --------
+    >>> from muarc.campaign.registry import load_providers
+    >>> isinstance(load_providers(), list)
+    True
     """
     global _PROVIDERS_LOADED
     from importlib import metadata
@@ -175,7 +222,26 @@ def _from_reference(ref: str) -> Case | None:
 
 
 def get_case(name: str) -> Case | None:
-    """The case registered as ``name`` (or ``"module:attribute"``); None if unknown."""
+    """The case registered as ``name`` (or ``"module:attribute"``); None if unknown.
+
+
+    Parameters
+    ----------
+    name : str
+        Registered name, or ``"module:attribute"`` of a :class:`Case`.
+
+    Returns
+    -------
+    Case or None
+
+    Examples
+    --------
+    >>> from muarc.campaign.registry import Case, get_case, register_case
+    >>> _ = register_case(Case("doc-get", lambda s, p, seed: {"y": 1.0}, settings={},
+    ...                        metrics=("y",)))
+    >>> get_case("doc-get").name, get_case("no-such-case")
+    ('doc-get', None)
+    """
     if not isinstance(name, str) or not name:
         return None
     if ":" in name:
@@ -186,12 +252,39 @@ def get_case(name: str) -> Case | None:
 
 
 def known_cases() -> list[str]:
-    """Names of the registered cases, sorted."""
+    """Names of the registered cases, sorted.
+
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> from muarc.campaign.registry import Case, known_cases, register_case
+    >>> _ = register_case(Case("doc-known", lambda s, p, seed: {"y": 1.0}, settings={},
+    ...                        metrics=("y",)))
+    >>> "doc-known" in known_cases()
+    True
+    """
     return sorted(_CASES)
 
 
 def shipped_campaigns() -> dict[str, Path]:
-    """``{name: path}`` of every shipped campaign file, sorted by name."""
+    """``{name: path}`` of every shipped campaign file, sorted by name.
+
+
+    Returns
+    -------
+    dict
+        ``{name: path of the TOML file}``.
+
+    Examples
+    --------
+    >>> from muarc.campaign.registry import shipped_campaigns
+    >>> all(p.suffix == ".toml" for p in shipped_campaigns().values())
+    True
+    """
     if not _PROVIDERS_LOADED:
         load_providers()
     found: dict[str, Path] = {}

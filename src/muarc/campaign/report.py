@@ -35,7 +35,25 @@ _MAX_GROUPS_BY_POINT = 8
 
 
 def columns(table) -> dict[str, np.ndarray]:
-    """An Arrow table as ``{name: numpy array}`` (nulls of float columns as NaN)."""
+    """An Arrow table as ``{name: numpy array}`` (nulls of float columns as NaN).
+
+
+    Parameters
+    ----------
+    table : pyarrow.Table
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> import pyarrow as pa
+    >>> from muarc.campaign.report import columns
+    >>> cols = columns(pa.table({"run": [0, 1], "y": pa.array([1.5, None], pa.float64())}))
+    >>> cols["run"].tolist(), cols["y"].tolist()
+    ([0, 1], [1.5, nan])
+    """
     out = {}
     for name in table.column_names:
         col = table.column(name)
@@ -48,7 +66,31 @@ def _fmt_value(v: Any) -> str:
 
 
 def group_runs(spec: CampaignSpec, cols: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """``{label: boolean mask}`` of the runs of each group (see the module docstring)."""
+    """``{label: boolean mask}`` of the runs of each group (see the module docstring).
+
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+    cols : mapping
+        Result columns (:func:`columns`).
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.campaign import Case, parse_spec, register_case
+    >>> from muarc.campaign.report import group_runs
+    >>> _ = register_case(Case("doc-line", lambda s, p, seed: {"y": s["a"]},
+    ...                        settings={"a": 1.0}, metrics=("y",)))
+    >>> spec = parse_spec({"case": "doc-line", "runs": 2, "grid": {"a": [1.0, 2.0]}})
+    >>> cols = {"run": np.arange(3), "point": np.array([0, 1, 0]), "a": np.array([1.0, 2.0, 1.0])}
+    >>> {k: m.tolist() for k, m in group_runs(spec, cols).items()}
+    {'a=1': [True, False, True], 'a=2': [False, True, False]}
+    """
     n = cols["run"].size
     cat = [
         name
@@ -85,6 +127,34 @@ def summary_rows(
     """Per group: runs, diverged, failed, failure rate and quantiles of each report metric.
 
     Quantiles are over the runs that finished (display units of the case).
+
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+    case : Case
+    cols : mapping
+        Result columns.
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.campaign import Case, parse_spec, register_case
+    >>> from muarc.campaign.report import summary_rows
+    >>> case = register_case(Case("doc-line", lambda s, p, seed: {"y": s["a"]},
+    ...                           settings={"a": 1.0}, metrics=("y",)))
+    >>> spec = parse_spec({"case": "doc-line", "runs": 2, "grid": {"a": [1.0, 2.0]}})
+    >>> cols = {"run": np.arange(4), "point": np.array([0, 1, 0, 1]),
+    ...         "a": np.array([1.0, 2.0, 1.0, 2.0]),
+    ...         "y": np.array([1.0, 2.0, 3.0, 1.5]),
+    ...         "diverged": np.zeros(4, bool), "status": np.array(["ok"] * 4)}
+    >>> row = summary_rows(spec, case, cols)["a=1"]
+    >>> row["runs"], row["failed"], row["y"]["q50"]
+    (2, 0, 2.0)
     """
     out: dict[str, dict[str, Any]] = {}
     status = np.asarray(cols["status"]).astype(str)
@@ -120,6 +190,31 @@ def paired_comparison(spec: CampaignSpec, cols: Mapping[str, np.ndarray], metric
     Returns ``{"x": values, "y": values, "panels": {title: {"ratio": (ny, nx),
     "win": (ny, nx), "pairs": (ny, nx), "median_a": ..., "median_b": ...}}}``
     (numpy arrays); without a heat map, one 1×1 cell per panel.
+
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        With a ``[report]`` ``compare`` parameter and two ``values``.
+    cols : mapping
+        Result columns.
+    metric : str
+        Metric compared.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.campaign import Case, parse_spec, register_case
+    >>> from muarc.campaign.report import paired_comparison
+    >>> _ = register_case(Case("doc-line", lambda s, p, seed: {"y": s["a"]},
+    ...                        settings={"a": 1.0}, metrics=("y",)))
+    >>> spec = parse_spec({"case": "doc-line", "runs": 2, "grid": {"a": [1.0, 2.0]},
+    ...                    "report": {"compare": "a", "values": [1.0, 2.0]}})
+    >>> cols = {"run": np.arange(4), "draw": np.array([0, 0, 1, 1]), "a": np.array([1.0, 2.0, 1.0, 2.0]),
+    ...         "y": np.array([1.0, 2.0, 3.0, 1.5]), "status": np.array(["ok"] * 4)}
+    >>> cell = paired_comparison(spec, cols, "y")["panels"]["all"]
+    >>> float(cell["ratio"][0, 0]), float(cell["win"][0, 0])  # median A/B, A better in half
+    (1.25, 0.5)
     """
     rep = spec.report
     a_val, b_val = rep.values
@@ -227,7 +322,39 @@ def _setting_text(spec: CampaignSpec, case: Case) -> list[str]:
 
 
 def write_report(out: Path, spec: CampaignSpec, case: Case, table) -> Path:
-    """Write report.html, report.md, summary.json and figures/ into ``out``; returns the HTML."""
+    """Write report.html, report.md, summary.json and figures/ into ``out``; returns the HTML.
+
+
+    Parameters
+    ----------
+    out : Path
+        Existing folder.
+    spec : CampaignSpec
+    case : Case
+    table : pyarrow.Table
+        The results (:func:`muarc.campaign.store.read_results`).
+
+    Returns
+    -------
+    Path
+        ``report.html``.
+
+    Examples
+    --------
+    Writing the figures takes about 1.5 s, so the last line is not run as a doctest:
+
+    >>> from pathlib import Path
+    >>> from muarc.campaign import Case, parse_spec, register_case
+    >>> from muarc.campaign.report import write_report
+    >>> from muarc.campaign.runner import run_campaign
+    >>> from muarc.campaign.store import read_results
+    >>> case = register_case(Case("doc-line", lambda s, p, seed: {"y": s["a"]},
+    ...                           settings={"a": 1.0}, metrics=("y",)))
+    >>> spec = parse_spec({"case": "doc-line", "runs": 2, "grid": {"a": [1.0, 2.0]}})
+    >>> _ = run_campaign(spec, "rep", workers=1, quiet=True, report=False)
+    >>> write_report(Path("rep"), spec, case, read_results("rep")).name  # doctest: +SKIP
+    'report.html'
+    """
     from muarc.campaign.figures import plot_distributions, plot_heatmaps, plot_scatter
     from muarc.report.document import Figure, Section, Table, write_documents
 

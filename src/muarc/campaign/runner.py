@@ -271,6 +271,19 @@ def run_campaign(
         A run raised an unexpected error or a batch was lost.
     KeyboardInterrupt
         Passed on after the completed batches are safe and the manifest says so.
+
+
+    Examples
+    --------
+    >>> from muarc.campaign import Case, parse_spec, register_case
+    >>> from muarc.campaign.runner import run_campaign
+    >>> _ = register_case(Case("doc-line", lambda s, p, seed: {"y": s["a"] * p["x"]},
+    ...                        settings={"a": 1.0, "x": 0.0}, metrics=("y",)))
+    >>> spec = parse_spec({"case": "doc-line", "runs": 2, "grid": {"a": [1.0, 2.0]},
+    ...                    "random": {"x": {"normal": [0.0, 1.0]}}})
+    >>> res = run_campaign(spec, "out", workers=1, quiet=True, report=False)
+    >>> res.n_runs, res.n_done, res.n_failed, res.results.name
+    (4, 4, 0, 'results.parquet')
     """
     t_start = time.perf_counter()
     stream = sys.stderr if stream is None else stream

@@ -513,6 +513,30 @@ def load_spec(source: str | Path | Mapping[str, Any]) -> CampaignSpec:
     CampaignSpecError
         Not a file nor a shipped name, invalid TOML, or any problem of
         :func:`parse_spec`.
+
+
+    Parameters
+    ----------
+    source : str, Path or mapping
+        A ``.toml`` path, the name of a shipped campaign, or the table itself.
+
+    Returns
+    -------
+    CampaignSpec
+
+    Raises
+    ------
+    CampaignSpecError
+        Every problem of the campaign, one per line.
+
+    Examples
+    --------
+    >>> from muarc.campaign import Case, register_case
+    >>> from muarc.campaign.spec import load_spec
+    >>> _ = register_case(Case("doc-line", lambda s, p, seed: {"y": s["a"]},
+    ...                        settings={"a": 1.0}, metrics=("y",)))
+    >>> load_spec({"case": "doc-line", "runs": 3, "grid": {"a": [1.0, 2.0]}}).n_runs
+    6
     """
     from muarc.campaign.registry import shipped_campaigns
 

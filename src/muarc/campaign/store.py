@@ -66,7 +66,25 @@ class PyarrowMissingError(MuarcError, ImportError):
 
 
 def require_pyarrow():
-    """Import pyarrow (and pyarrow.parquet) or raise a clear error."""
+    """Import pyarrow (and pyarrow.parquet) or raise a clear error.
+
+
+    Returns
+    -------
+    module
+        ``pyarrow``.
+
+    Raises
+    ------
+    ImportError
+        pyarrow is not installed (with the extra to install).
+
+    Examples
+    --------
+    >>> from muarc.campaign.store import require_pyarrow
+    >>> require_pyarrow().__name__
+    'pyarrow'
+    """
     try:
         import pyarrow as pa
         import pyarrow.parquet
@@ -100,7 +118,26 @@ class FolderState:
 
 
 def read_manifest(folder: str | Path) -> dict:
-    """The manifest of a campaign folder (``{}`` if there is none)."""
+    """The manifest of a campaign folder (``{}`` if there is none).
+
+
+    Parameters
+    ----------
+    folder : str or Path
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from muarc.campaign.store import read_manifest, write_manifest
+    >>> Path("with_manifest").mkdir()
+    >>> write_manifest("with_manifest", {"name": "doc"})
+    >>> read_manifest("with_manifest")["name"], read_manifest("no_such_folder")
+    ('doc', {})
+    """
     p = Path(folder) / MANIFEST
     if not p.is_file():
         return {}
@@ -114,7 +151,26 @@ def read_manifest(folder: str | Path) -> dict:
 
 
 def write_manifest(folder: str | Path, data: dict) -> None:
-    """Write the manifest atomically."""
+    """Write the manifest atomically.
+
+
+    Parameters
+    ----------
+    folder : str or Path
+        Existing folder.
+    data : dict
+        JSON-serialisable content.
+
+    Examples
+    --------
+    >>> import json
+    >>> from pathlib import Path
+    >>> from muarc.campaign.store import write_manifest
+    >>> Path("manifest_dir").mkdir()
+    >>> write_manifest("manifest_dir", {"name": "doc"})
+    >>> json.loads(Path("manifest_dir", "campaign.json").read_text())["name"]
+    'doc'
+    """
     p = Path(folder) / MANIFEST
     tmp = p.with_name("." + MANIFEST + ".tmp")
     tmp.write_text(json.dumps({"format": _FORMAT, **data}, indent=2), encoding="utf-8")
@@ -139,6 +195,35 @@ def inspect_folder(out: str | Path, spec: CampaignSpec, resume: bool) -> FolderS
         ``out`` is a file; not empty and not a muarc campaign; a campaign of
         another spec; this campaign without ``resume``; or it holds more
         runs than ``spec`` asks for.
+
+
+    Parameters
+    ----------
+    out : str or Path
+        Output folder.
+    spec : CampaignSpec
+    resume : bool
+        Continue a previous run of the same campaign.
+
+    Returns
+    -------
+    FolderState
+
+    Raises
+    ------
+    CampaignFolderError
+        ``out`` holds other data, or a previous run and ``resume`` is False.
+
+    Examples
+    --------
+    >>> from muarc.campaign import Case, parse_spec, register_case
+    >>> from muarc.campaign.store import inspect_folder
+    >>> _ = register_case(Case("doc-line", lambda s, p, seed: {"y": s["a"]},
+    ...                        settings={"a": 1.0}, metrics=("y",)))
+    >>> spec = parse_spec({"case": "doc-line", "runs": 2, "grid": {"a": [1.0, 2.0]}})
+    >>> state = inspect_folder("fresh", spec, resume=False)
+    >>> state.previous, state.done.size
+    (False, 0)
     """
     from muarc.outputs import OutputError, check_output_dir
 
@@ -199,6 +284,26 @@ def result_schema(spec: CampaignSpec, case: Case):
 
     Units of parameters and metrics are in each field's metadata (``unit``);
     the schema's metadata ``muarc.campaign`` holds the name and fingerprint.
+
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+    case : Case
+
+    Returns
+    -------
+    pyarrow.Schema
+
+    Examples
+    --------
+    >>> from muarc.campaign import Case, parse_spec, register_case
+    >>> from muarc.campaign.store import result_schema
+    >>> case = register_case(Case("doc-line", lambda s, p, seed: {"y": s["a"]},
+    ...                           settings={"a": 1.0}, metrics=("y",)))
+    >>> spec = parse_spec({"case": "doc-line", "runs": 2, "grid": {"a": [1.0, 2.0]}})
+    >>> result_schema(spec, case).names
+    ['run', 'point', 'draw', 'seed', 'a', 'y', 'diverged', 'status', 'message']
     """
     pa = require_pyarrow()
 
@@ -272,6 +377,28 @@ def read_results(folder: str | Path):
     ------
     CampaignFolderError
         No results dataset in ``folder``.
+
+
+    Parameters
+    ----------
+    folder : str or Path
+
+    Returns
+    -------
+    pyarrow.Table
+
+    Examples
+    --------
+    >>> from muarc.campaign import Case, parse_spec, register_case
+    >>> from muarc.campaign.runner import run_campaign
+    >>> from muarc.campaign.store import read_results
+    >>> _ = register_case(Case("doc-line", lambda s, p, seed: {"y": s["a"]},
+    ...                        settings={"a": 1.0}, metrics=("y",)))
+    >>> spec = parse_spec({"case": "doc-line", "runs": 2, "grid": {"a": [1.0, 2.0]}})
+    >>> _ = run_campaign(spec, "res", workers=1, quiet=True, report=False)
+    >>> t = read_results("res")
+    >>> t.num_rows, t.column("y").to_pylist()
+    (4, [1.0, 2.0, 1.0, 2.0])
     """
     pa = require_pyarrow()
     import pyarrow.parquet as pq
