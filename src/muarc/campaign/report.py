@@ -210,7 +210,8 @@ def paired_comparison(spec: CampaignSpec, cols: Mapping[str, np.ndarray], metric
     ...                        settings={"a": 1.0}, metrics=("y",)))
     >>> spec = parse_spec({"case": "doc-line", "runs": 2, "grid": {"a": [1.0, 2.0]},
     ...                    "report": {"compare": "a", "values": [1.0, 2.0]}})
-    >>> cols = {"run": np.arange(4), "draw": np.array([0, 0, 1, 1]), "a": np.array([1.0, 2.0, 1.0, 2.0]),
+    >>> cols = {"run": np.arange(4), "draw": np.array([0, 0, 1, 1]),
+    ...         "a": np.array([1.0, 2.0, 1.0, 2.0]),
     ...         "y": np.array([1.0, 2.0, 3.0, 1.5]), "status": np.array(["ok"] * 4)}
     >>> cell = paired_comparison(spec, cols, "y")["panels"]["all"]
     >>> float(cell["ratio"][0, 0]), float(cell["win"][0, 0])  # median A/B, A better in half

@@ -279,7 +279,8 @@ def simulate_closed_loop(
     >>> import numpy as np
     >>> from muarc.ident.experiment import pd_controller, simulate_closed_loop
     >>> from muarc.studies.chen2013 import default_twin
-    >>> rec = simulate_closed_loop(default_twin(), 500, 1e4, pd_controller(), y_ref=np.full(500, 1e-4))
+    >>> ref = np.full(500, 1e-4)  # a 0.1 mm step
+    >>> rec = simulate_closed_loop(default_twin(), 500, 1e4, pd_controller(), y_ref=ref)
     >>> rec.y.shape, rec.n_limit, f"{rec.y[-1] * 1e6:.1f} um"
     ((500,), 0, '147.9 um')
     """

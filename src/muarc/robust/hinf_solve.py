@@ -89,6 +89,7 @@ def solver(pr: HinfProblem, method: str):
     >>> solve(3.0)[0], solve(2.0)[0]
     (True, False)
     """
+
     def ric(g):
         ok, why, dat = riccati_test(pr, g)
         if not ok:

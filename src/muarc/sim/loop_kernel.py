@@ -106,7 +106,33 @@ def _substep(x, xn, up, fp, Phi, ps, Gu, GE, G1, forced, Rout, Cout) -> None:
 def closed_loop(ip, fp, noise, x0, Phi, Gu, GE, G1, Rout, Cout, yd, phid, Ak, Bk, Ck, Bawk,
                 regmap, theta0, state0, est_params, step, filt, out, theta_out,
                 flags):  # fmt: skip
-    """Run the loop (module docstring); returns the number of samples completed."""
+    """Run the loop (module docstring); returns the number of samples completed.
+
+
+    Parameters
+    ----------
+    ip, fp : ndarray
+        Integer and float parameters of the loop (layout in the module docstring).
+    noise, x0, Phi, Gu, GE, G1, Rout, Cout, yd, phid : ndarray
+        Noise, initial state, discretised plant, reference and regressor data.
+    Ak, Bk, Ck, Bawk, regmap, theta0, state0, est_params, step, filt : ndarray
+        Controller, adaptation and filter data.
+    out, theta_out, flags : ndarray
+        Output buffers, filled in place.
+
+    Returns
+    -------
+    int
+        Number of samples completed.
+
+    Examples
+    --------
+    The kernel takes 25 packed arrays that :func:`muarc.sim.loop.simulate` builds;
+    call it through ``simulate`` (whose example runs this kernel):
+
+    >>> from muarc.sim.loop_kernel import closed_loop
+    >>> n_done = closed_loop(*packed_arrays)  # doctest: +SKIP
+    """
     N, n_sub, adapt, delay = ip[0], ip[1], ip[2] != 0, ip[3] != 0
     umax, emax, beta_c, y0, Ts, q, Dk = fp[6], fp[7], fp[8], fp[9], fp[10], fp[11], fp[12]
     n = x0.shape[0]

@@ -409,7 +409,8 @@ def mu_upper_sweep(
     >>> from muarc.uncertain.mu_sweep import mu_upper_sweep
     >>> def mfun(w):  # M(jw) = [[1/(jw + 1), 0.5], [0.5, 0]]
     ...     return np.array([[[1 / (1j * x + 1), 0.5], [0.5, 0.0]] for x in w])
-    >>> sw = mu_upper_sweep(mfun, np.geomspace(0.1, 10, 8), BlockStructure.from_matlab([[1, 1], [1, 1]]))
+    >>> bs = BlockStructure.from_matlab([[1, 1], [1, 1]])
+    >>> sw = mu_upper_sweep(mfun, np.geomspace(0.1, 10, 8), bs)
     >>> round(sw.peak, 4)  # (1 + sqrt(2)) / 2 at w = 0
     1.2071
     """

@@ -286,6 +286,17 @@ def design_mu_controller(
     MuDesignError
         The target is not met even at ``rho_bounds[0]`` by the full-order design,
         or no reduced controller meets it and stabilises the twin and ``P``.
+
+
+    Examples
+    --------
+    The design runs D-K iterations on the paper's 12-state plant (minutes), so it is
+    not run as a doctest:
+
+    >>> from muarc.studies.chen2013.design import design_mu_controller
+    >>> des = design_mu_controller(dk_iterations=2, rho_iterations=2)  # doctest: +SKIP
+    >>> des.rs_margin >= 1.13  # doctest: +SKIP
+    True
     """
     _check_inputs(rs_target, max_order, dk_iterations, d_order, rho_iterations, rho_bounds)
     omega = default_design_omega(n_omega) if omega is None else _check_omega(omega)

@@ -88,7 +88,26 @@ def twin_measurements() -> TwinMeasurements:
 
 
 def frf_export(d: TwinMeasurements) -> FRFData:
-    """What a plain ``freq_hz,re,im`` export of the measurement holds (no variances)."""
+    """What a plain ``freq_hz,re,im`` export of the measurement holds (no variances).
+
+
+    Parameters
+    ----------
+    d : TwinMeasurements
+        The measurements (:func:`twin_measurements`).
+
+    Returns
+    -------
+    FRFData
+        ``omega`` (rad/s), ``H`` (m per input unit).
+
+    Examples
+    --------
+    >>> from muarc.studies.chen2013.measurements import frf_export, twin_measurements
+    >>> data = frf_export(twin_measurements())  # cached after the first call (about 2 s)
+    >>> data.variance is None, data.omega.size == twin_measurements().frf.omega.size
+    (True, True)
+    """
     return FRFData(d.frf.omega, d.frf.H, source="twin FRF")
 
 
@@ -106,6 +125,13 @@ def write_twin_measurements(folder: str | Path, *, force: bool = False) -> list[
     -------
     list of Path
         The two files written.
+
+
+    Examples
+    --------
+    >>> from muarc.studies.chen2013.measurements import write_twin_measurements
+    >>> [p.name for p in write_twin_measurements("twin_data")]  # uses the cached measurements
+    ['frf.csv', 'track.npz']
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

@@ -224,6 +224,18 @@ def monte_carlo(
         (all before the first run).
     ValueError
         A draw the twin rejects (e.g. a negative mass).
+
+
+    Examples
+    --------
+    Two shortened (2 s) runs of the low-speed C1 case:
+
+    >>> import numpy as np
+    >>> from muarc.studies.chen2013.monte_carlo import monte_carlo
+    >>> mc = monte_carlo("C1", "low", n_runs=2, rng=np.random.default_rng(0), duration=2.0,
+    ...                  final_window=0.5)
+    >>> mc.metrics["eM"].shape, mc.diverged.tolist()
+    ((2,), [False, False])
     """
     from muarc.metrics import tracking_metrics
     from muarc.sim import SimulationDivergedError

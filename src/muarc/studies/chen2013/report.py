@@ -64,6 +64,26 @@ def comparison_rows(results: dict[str, Any]) -> list[list[str]]:
     """Rows ``[quantity, paper, reproduction, verdict]`` of the side-by-side table.
 
     ``results`` is the content of ``results.json``.
+
+
+    Parameters
+    ----------
+    results : dict
+        Content of ``results.json`` (identification, design, paper controller, cases).
+
+    Returns
+    -------
+    list of list of str
+
+    Examples
+    --------
+    It needs the ``results.json`` of a whole study, so it is not run as a doctest:
+
+    >>> import json
+    >>> from muarc.studies.chen2013.report import comparison_rows
+    >>> rows = comparison_rows(json.load(open("muarc-report/results.json")))  # doctest: +SKIP
+    >>> rows[0][:2]  # doctest: +SKIP
+    ['anti-resonance ωar (rad/s), eq. 7', '285.5']
     """
     i, d, pc = results["identification"], results["design"], results["paper_controller"]
     rows = [
@@ -190,6 +210,22 @@ def build_report(folder: Path, study: Any, *, twin: Any, cfg: Any) -> tuple[Path
     study : muarc.studies.chen2013.steps.StudyResults
     twin : DigitalTwin
     cfg : ReproduceConfig
+
+
+    Returns
+    -------
+    html, md : Path
+        ``report.html`` and ``report.md``.
+
+    Examples
+    --------
+    It needs the results of a whole study (:func:`muarc.studies.chen2013.reproduce.reproduce`),
+    so it is not run as a doctest:
+
+    >>> from muarc.studies.chen2013.report import build_report
+    >>> html, md = build_report(out, study, twin=twin, cfg=cfg)  # doctest: +SKIP
+    >>> html.name, md.name  # doctest: +SKIP
+    ('report.html', 'report.md')
     """
     from muarc.outputs import strict_json
     from muarc.report import figures as fig

@@ -331,6 +331,18 @@ def reproduce(
     ------
     muarc.outputs.OutputError
         ``out_dir`` refused or not writable (raised before any work).
+
+
+    Examples
+    --------
+    The whole study (identification, μ design, all cases) takes minutes, so it is
+    not run as a doctest:
+
+    >>> from muarc.studies.chen2013.config import ReproduceConfig
+    >>> from muarc.studies.chen2013.reproduce import reproduce
+    >>> res = reproduce(ReproduceConfig(), "muarc-report", verbose=False)  # doctest: +SKIP
+    >>> res.report_html.name  # doctest: +SKIP
+    'report.html'
     """
     from muarc.studies.chen2013.report import build_report
 

@@ -187,6 +187,30 @@ def run_paper(settings: Mapping[str, Any], params: Mapping[str, float], seed: in
     ``settings`` as :data:`PAPER_CASE.settings <PAPER_CASE>` (``K`` may be a
     name or, after :func:`prepare_paper`, a DiscreteLTI); measurement noise
     (``noise_std > 0``) is drawn from ``numpy.random.default_rng([seed, 1])``.
+
+
+    Parameters
+    ----------
+    settings : mapping
+        Case settings (controller, speed, twin parameters, ``duration`` in s, ...).
+    params : mapping
+        Parameters drawn by the campaign (override ``settings``).
+    seed : int
+        Seed of the measurement noise.
+
+    Returns
+    -------
+    dict
+        ``{metric: value}`` (m; input units for L2u; c_u dimensionless).
+
+    Examples
+    --------
+    A shortened (2 s) run of the low-speed C1 case:
+
+    >>> from muarc.studies.chen2013.campaigns import PAPER_CASE, run_paper
+    >>> m = run_paper(dict(PAPER_CASE.settings, duration=2.0, final_window=0.5), {}, 0)
+    >>> sorted(m), f"eM = {m['eM'] * 1e6:.0f} um"
+    (['L2e', 'L2u', 'c_u', 'eF', 'eM', 'eS'], 'eM = 79 um')
     """
     from muarc.metrics import tracking_metrics
     from muarc.plant.twin import DigitalTwin

@@ -76,6 +76,17 @@ def synthesised_controller(cache_dir: str | Path | None, quick: bool = False) ->
     Returns
     -------
     control.StateSpace
+
+
+    Examples
+    --------
+    Without a cached controller this runs the study's μ-synthesis (minutes), so it
+    is not run as a doctest:
+
+    >>> from muarc.studies.chen2013.campaigns.synthesis import synthesised_controller
+    >>> K = synthesised_controller("cache", quick=True)  # doctest: +SKIP
+    >>> K.nstates <= 9  # doctest: +SKIP
+    True
     """
     name = "K_synthesised_quick" if quick else "K_synthesised"
     path = None if cache_dir is None else Path(cache_dir) / f"{name}.npz"
