@@ -4,7 +4,7 @@ from html.parser import HTMLParser
 
 import numpy as np
 
-from muarc.report import figures
+from muarc.report import figures, timefigures
 from muarc.report.document import Figure, Section, Table, render_markdown, write_documents
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -51,8 +51,8 @@ def test_all_figure_kinds(tmp_path):
         figures.plot_frf(tmp_path / "f.png", w, 1 / (1j * w) ** 2, w, {"m": 1 / (1j * w) ** 2}),
         figures.plot_mu(tmp_path / "m.png", {"RS": (w, np.ones(40), 0.9 * np.ones(40))}),
         figures.plot_dk_history(tmp_path / "d.png", [("rho=1", [3, 2, 1.5], [4, 3, 2])]),
-        figures.plot_tracking(tmp_path / "t.png", t, t, {"C1": 1e-6 * t}),
-        figures.plot_theta(
+        timefigures.plot_tracking(tmp_path / "t.png", t, t, {"C1": 1e-6 * t}),
+        timefigures.plot_theta(
             tmp_path / "th.png", t, np.ones((100, 4)), true=[1, 1, 1, 1], bounds=([0] * 4, [2] * 4)
         ),
     ]

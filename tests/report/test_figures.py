@@ -9,7 +9,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from muarc.report import figures
+from muarc.report import figures, loopfigures, timefigures
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 UNIT = re.compile(r"\(.+\)")  # "... (unit)"
@@ -67,7 +67,7 @@ def test_tracking_one_panel_per_controller_shared_axes_and_zoom(tmp_path, captur
     t = np.linspace(0, 4, 4001)
     yd = np.where(t > 1, 0.4, 0.0)
     errors = {"C1": 1e-6 * np.sin(t), "C2": 3e-6 * np.cos(t), "C1 printed K": 2e-6 * t}
-    p = figures.plot_tracking(tmp_path / "t.png", t, yd, errors, zoom=(0.9, 1.6))
+    p = timefigures.plot_tracking(tmp_path / "t.png", t, yd, errors, zoom=(0.9, 1.6))
     assert p.read_bytes()[:8] == PNG_MAGIC
     (axes,) = captured
     assert len(axes) == 2 * (1 + len(errors))  # trajectory + one row per controller, 2 columns
@@ -121,7 +121,7 @@ def test_weights_magnitude_only(tmp_path, captured):
 
 def test_loop_figure_panels(tmp_path, captured):
     K = 1e4 * (1 + 0.01j * W) / (1 + 0.001j * W)
-    figures.plot_loop(tmp_path / "l.png", W, {"P": P}, {"K": K}, plant=P, wunc=0.1 + 0 * W,
+    loopfigures.plot_loop(tmp_path / "l.png", W, {"P": P}, {"K": K}, plant=P, wunc=0.1 + 0 * W,
                       rs_target=1.13)  # fmt: skip
     (axes,) = captured
     assert len(axes) == 6
@@ -130,7 +130,7 @@ def test_loop_figure_panels(tmp_path, captured):
 
 def test_theta_axes_have_units(tmp_path, captured):
     t = np.linspace(0, 1, 100)
-    figures.plot_theta(tmp_path / "th.png", t, np.ones((100, 4)), true=[1] * 4)
+    timefigures.plot_theta(tmp_path / "th.png", t, np.ones((100, 4)), true=[1] * 4)
     (axes,) = captured
     assert [a["ylabel"] for a in axes] == ["M (kg)", "B (N·s/m)", "Af (N)", "Fdis (N)"]
 
@@ -147,7 +147,7 @@ def test_loop_margins_agree_with_python_control(sys):
     # cross-method check: grid margins against python-control's stability_margins
     w = np.logspace(-2, 3, 20000)
     L = np.asarray(ct.frequency_response(sys, w).complex).reshape(-1)
-    m = figures.loop_margins(w, L)
+    m = loopfigures.loop_margins(w, L)
     gm, pm, _, wpc, wgc, _ = ct.stability_margins(sys)
     assert m["pm"] == pytest.approx(pm, abs=0.2)
     assert m["wc"] == pytest.approx(wgc, rel=2e-3)

@@ -11,13 +11,12 @@ import pytest
 from muarc.errors import MuarcError
 from muarc.robust.blocks import BlockStructure
 from muarc.robust.closed_loop import lft
+from muarc.robust.dgk_plant import dg_scaled_plant, scaled_response
 from muarc.robust.dgk_scaling import (
     DGFit,
     dg_analysis,
-    dg_scaled_plant,
     fit_dg,
     fit_odd,
-    scaled_response,
 )
 from muarc.robust.genplant import ss_arrays
 from muarc.robust.musyn import closed_loop_response, freqresp_arrays

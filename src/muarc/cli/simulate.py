@@ -116,7 +116,7 @@ def run(args: argparse.Namespace) -> int:
     m = tracking_metrics(res, final_window=fw)
     say("done")
     if args.out:
-        from muarc.report.figures import plot_tracking
+        from muarc.report.timefigures import plot_tracking
 
         with output_folder(args.out, force=args.force, kind="simulate", plan=plan) as out:
             tmp = out.path

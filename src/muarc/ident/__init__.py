@@ -37,8 +37,8 @@ from muarc.ident.ratfit import (
     band_errors,
     fit_percent,
     fit_rational,
-    refine_product,
 )
+from muarc.ident.ratfit_refine import refine_product
 from muarc.ident.stagefit import StageModel, fit_stage_model
 from muarc.ident.timedomain import RigidBodyEstimate, filter_lti, fit_rigid_body
 from muarc.ident.uncertainty import UncertaintyWeight, error_bound, fit_uncertainty_weight

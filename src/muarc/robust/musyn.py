@@ -38,6 +38,7 @@ from muarc.robust.errors import (
     RobustError,
     RobustInputError,
 )
+from muarc.robust.freqresp import closed_loop_response, default_omega, freqresp_arrays
 from muarc.robust.genplant import ss_arrays
 from muarc.robust.mussv import mussv
 from muarc.robust.musyn_dscales import clamp_d_fit
@@ -147,120 +148,6 @@ class MusynResult:
     d_fit: DScaleFit | None
     blk: np.ndarray
     message: str = ""
-
-
-# ----------------------------------------------------------------------------
-# helpers (numpy kernels)
-# ----------------------------------------------------------------------------
-def freqresp_arrays(a, b, c, d, omega: np.ndarray) -> np.ndarray:
-    """Frequency response C (jωI − A)⁻¹ B + D, shape (nw, ny, nu).
-
-
-    Parameters
-    ----------
-    a, b, c, d : array_like
-        State-space matrices.
-    omega : ndarray
-        Frequencies (rad/s), shape (nw,).
-
-    Returns
-    -------
-    ndarray
-        Complex response (nw, ny, nu).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from muarc.robust.musyn import freqresp_arrays
-    >>> one = np.ones((1, 1))
-    >>> freqresp_arrays(-one, one, one, 0 * one, np.array([0.0, 1.0])).ravel().tolist()
-    [(1+0j), (0.5-0.5j)]
-    """
-    omega = np.asarray(omega, dtype=float)
-    n = a.shape[0]
-    if n == 0:
-        return np.broadcast_to(d.astype(complex), (omega.size, *d.shape)).copy()
-    # Hessenberg-free batched solve; n is small (tens of states)
-    lhs = 1j * omega[:, None, None] * np.eye(n) - a[None]
-    x = np.linalg.solve(lhs, np.broadcast_to(b.astype(complex), (omega.size, *b.shape)))
-    return c[None] @ x + d[None]
-
-
-def closed_loop_response(
-    p_resp: np.ndarray, k_resp: np.ndarray, nmeas: int, ncont: int
-) -> np.ndarray:
-    """Fl(P, K)(jω) = P11 + P12 K (I − P22 K)⁻¹ P21 from frequency responses.
-
-
-    Parameters
-    ----------
-    p_resp : ndarray
-        Plant response (nw, ny_p, nu_p).
-    k_resp : ndarray
-        Controller response (nw, ncont, nmeas).
-    nmeas, ncont : int
-        Number of measurements and controls.
-
-    Returns
-    -------
-    ndarray
-        Closed-loop response (nw, ny_p - nmeas, nu_p - ncont).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from muarc.robust.musyn import closed_loop_response
-    >>> p = np.array([[[0.0, 1.0], [1.0, 1.0]]])  # z = u, y = w + u
-    >>> closed_loop_response(p, np.array([[[-0.5]]]), 1, 1).round(4).tolist()  # u = -y / 2
-    [[[-0.3333]]]
-    """
-    nz = p_resp.shape[1] - nmeas
-    nwi = p_resp.shape[2] - ncont
-    p11 = p_resp[:, :nz, :nwi]
-    p12 = p_resp[:, :nz, nwi:]
-    p21 = p_resp[:, nz:, :nwi]
-    p22 = p_resp[:, nz:, nwi:]
-    eye = np.eye(nmeas)
-    # K (I − P22 K)⁻¹ = (I − K P22)⁻¹ K;  solve with the (nmeas × nmeas) loop
-    loop = eye[None] - p22 @ k_resp
-    x = np.linalg.solve(np.swapaxes(loop, 1, 2), np.swapaxes(k_resp, 1, 2))
-    return p11 + p12 @ np.swapaxes(x, 1, 2) @ p21
-
-
-def default_omega(sys: ct.StateSpace, n: int = 150) -> np.ndarray:
-    """Log-spaced grid (rad/s) covering the plant's poles and zeros by a decade.
-
-
-    Parameters
-    ----------
-    sys : control.StateSpace
-        The plant.
-    n : int
-        Number of points.
-
-    Returns
-    -------
-    ndarray
-        Frequencies (rad/s).
-
-    Examples
-    --------
-    >>> import control as ct
-    >>> from muarc.robust.musyn import default_omega
-    >>> default_omega(ct.ss(ct.tf([1], [1, 1])), n=5).round(3).tolist()
-    [0.1, 0.316, 1.0, 3.162, 10.0]
-    """
-    a = ss_arrays(sys)[0]
-    mags = np.abs(np.linalg.eigvals(a)) if a.size else np.zeros(0)
-    mags = mags[mags > 1e-8 * max(1.0, float(np.max(mags, initial=1.0)))]
-    if mags.size == 0:
-        lo, hi = 1e-2, 1e2
-    else:
-        lo, hi = float(mags.min()) / 10.0, float(mags.max()) * 10.0
-    if hi / lo < 1e2:
-        c = np.sqrt(lo * hi)
-        lo, hi = c / 10.0, c * 10.0
-    return np.geomspace(lo, hi, n)
 
 
 def _pick_controller(cands, p_resp, omega, bs, d_fit, nmeas, ncont, sys):

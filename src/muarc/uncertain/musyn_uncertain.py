@@ -32,7 +32,8 @@ import numpy as np
 
 from muarc.robust.blocks import BlockStructure, ComplexScalarBlock
 from muarc.robust.closed_loop import lft
-from muarc.robust.dgk_scaling import DGFit, dg_analysis, dg_scaled_plant, fit_dg
+from muarc.robust.dgk_plant import dg_scaled_plant
+from muarc.robust.dgk_scaling import DGFit, dg_analysis, fit_dg
 from muarc.robust.genplant import ss_arrays
 from muarc.robust.mu_lower import mixed_lower_bound, power_lower_bound
 from muarc.robust.musyn import closed_loop_response, default_omega, freqresp_arrays

@@ -229,6 +229,8 @@ def build_report(folder: Path, study: Any, *, twin: Any, cfg: Any) -> tuple[Path
     """
     from muarc.outputs import strict_json
     from muarc.report import figures as fig
+    from muarc.report import loopfigures as loopfig
+    from muarc.report import timefigures as timefig
 
     folder = Path(folder)
     results = study.to_json()
@@ -386,7 +388,7 @@ def build_report(folder: Path, study: Any, *, twin: Any, cfg: Any) -> tuple[Path
     )
     wb = np.geomspace(1.0, 1e5, 800)
     P_fit = _resp(idr.P, wb)
-    p5 = fig.plot_loop(
+    p5 = loopfig.plot_loop(
         folder / "fig_bode.png",
         wb,
         {"P fitted (G1 G2 G3)": P_fit, "P twin linearisation": _resp(twin.linearize(), wb)},
@@ -483,7 +485,7 @@ def build_report(folder: Path, study: Any, *, twin: Any, cfg: Any) -> tuple[Path
     for speed, runs in ex.runs.items():
         tables.append(_metrics_table(speed, ex.metrics[speed]))
         r0 = runs["C1"]
-        pt = fig.plot_tracking(
+        pt = timefig.plot_tracking(
             folder / f"fig_tracking_{speed}.png",
             np.asarray(r0.t),
             np.asarray(r0.yd),
@@ -491,7 +493,7 @@ def build_report(folder: Path, study: Any, *, twin: Any, cfg: Any) -> tuple[Path
             title=f"Tracking errors at {speed} speed, {_SPEED_LABEL[speed]} (cf. Figs. 4, 6)",
             zoom=_zoom(r0),
         )
-        ptheta = fig.plot_theta(
+        ptheta = timefig.plot_theta(
             folder / f"fig_theta_{speed}.png",
             np.asarray(r0.t),
             np.asarray(r0.theta_hat),
