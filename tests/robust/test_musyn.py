@@ -293,3 +293,15 @@ def test_dk_kstep_fallback_to_lower_d_order(monkeypatch):
     assert res.status != "kstep_failed"
     assert "D refitted with order 0" in res.message
     assert res.history[1].d_orders == (0, 0)
+
+
+def test_short_grid_with_default_max_d_order():
+    # regression: an 8-point grid allows D orders <= 3; the default max_d_order = 4 was
+    # refused ("max_d_order must be an integer in [0, 3], found 4") even with d_order=0
+    P = ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+              [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])  # fmt: skip
+    r = musyn(P, 1, 1, [[1, 1], [1, 1]], omega=np.geomspace(0.1, 10.0, 8), max_iter=2)
+    assert np.isfinite(r.mu_peak) and r.K.ninputs == 1
+    r0 = musyn(P, 1, 1, [[1, 1], [1, 1]], omega=np.geomspace(0.1, 10.0, 8), d_order=0,
+               max_iter=2)  # fmt: skip
+    assert np.isfinite(r0.mu_peak)

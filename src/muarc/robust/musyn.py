@@ -360,7 +360,7 @@ def musyn(
     d_order : int, sequence of int or "auto"
         D-scale order for every block but the last, per block, or automatic
         (smallest common order whose fitted-D peak is within ``auto_tol`` of μ,
-        at most ``max_d_order``).
+        at most ``max_d_order`` and at most ``(len(omega) - 1) // 2``).
     initial_d : DScaleFit, optional
         Warm start: D-scales for the first K-step (e.g. ``result.d_fit`` of a
         neighbouring design).
@@ -444,7 +444,9 @@ def musyn(
         omega = default_omega(sys)
     else:
         omega = as_frequency_grid(omega, "omega", min_size=2)
-    _check_int(max_d_order, "max_d_order", 0, min(MAX_D_ORDER, (omega.size - 1) // 2))
+    _check_int(max_d_order, "max_d_order", 0, MAX_D_ORDER)
+    # the automatic order also stays within what the grid can fit (2 n + 1 parameters)
+    max_d_order = min(int(max_d_order), max((omega.size - 1) // 2, 0))
     auto = isinstance(d_order, str)
     _check_d_order(d_order, bs.nblocks, omega.size)
     if initial_d is not None and len(initial_d.fits) != bs.nblocks:
