@@ -39,7 +39,8 @@ def captured(monkeypatch):
         )
         return real(fig, path)
 
-    monkeypatch.setattr(figures, "_save", save)
+    for mod in (figures, loopfigures, timefigures):  # each binds the one _save by name
+        monkeypatch.setattr(mod, "_save", save)
     return seen
 
 

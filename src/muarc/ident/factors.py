@@ -93,7 +93,6 @@ def _zpk_tf(zeros: np.ndarray, poles: np.ndarray, gain: float) -> ct.TransferFun
     return ct.tf(num, den)
 
 
-@dataclass(frozen=True)
 @dataclass
 class _Factor:
     """Parameter layout of one factor (internal, mutable during the fit)."""

@@ -27,6 +27,7 @@ how the paper's two-range approach (rigid body + fundamental mode below
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import control as ct
 import numpy as np
@@ -93,6 +94,7 @@ def band_errors(
     return out
 
 
+@dataclass(frozen=True)
 class RationalFit:
     """Result of a rational fit.
 

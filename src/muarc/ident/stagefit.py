@@ -30,8 +30,9 @@ import numpy as np
 
 from muarc.errors import MuarcTypeError
 from muarc.ident.errors import FitError
+from muarc.ident.factors import _sections
 from muarc.ident.frf import FRFEstimate
-from muarc.ident.ratfit import RationalFit, _sections, band_errors, fit_rational
+from muarc.ident.ratfit import RationalFit, band_errors, fit_rational
 from muarc.ident.ratfit_refine import refine_product
 
 __all__ = ["DEFAULT_BANDS", "StageMode", "StageModel", "fit_stage_model"]

@@ -30,7 +30,8 @@ from scipy.optimize import least_squares
 
 from muarc.ident._checks import check_int, check_real, finite_1d, same_length
 from muarc.ident.errors import FitError
-from muarc.ident.ratfit import FactorSpec, _Factor, _factor_of, _zpk_tf, fit_rational
+from muarc.ident.factors import FactorSpec, _Factor, _zpk_tf
+from muarc.ident.ratfit import _factor_of, fit_rational
 
 __all__ = ["UncertaintyWeight", "error_bound", "fit_uncertainty_weight"]
 
