@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from muarc.errors import MuarcError
 from muarc.ident import FRFEstimate, Multisine
 from muarc.ident.experiment import pd_controller, simulate_closed_loop, smooth_back_and_forth
 from muarc.ident.frf import measure_frf
@@ -151,14 +152,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("folder")
     ap.add_argument("--force", action="store_true", help="replace frf.csv / track.npz")
     args = ap.parse_args(argv)
+    if not args.folder.strip():  # an unset shell variable: Path("") would be the current folder
+        print("muarc: error: folder: expected a folder name, found ''", file=sys.stderr)
+        return 2
     try:
         for p in write_twin_measurements(args.folder, force=args.force):
             print(p)
-    except Exception as exc:  # one line, like the muarc command
-        from muarc.errors import MuarcError
-
-        if not isinstance(exc, (MuarcError, OSError)):
-            raise
+    except (MuarcError, OSError) as exc:  # one line, like the muarc command
         print(f"muarc: error: {exc}", file=sys.stderr)
         return 2
     return 0
