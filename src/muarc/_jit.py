@@ -37,6 +37,7 @@ from typing import Any
 from muarc.errors import MuarcTypeError
 
 __all__ = [
+    "FAST_FP",
     "NUMBA_MIN_VERSION",
     "SlowKernelWarning",
     "kernel_status",
@@ -49,6 +50,13 @@ __all__ = [
 
 #: lowest numba release the kernels are tested with (pyproject.toml pins the same)
 NUMBA_MIN_VERSION = "0.60"
+
+#: ``fastmath`` flags of the time-critical loops (the simulator and the estimator step):
+#: fused multiply-add and reassociated sums only, 1.5x faster on the 20 s C1 case.  The
+#: flags that assume no NaN or inf (``nnan``, ``ninf``) are not set, so the divergence
+#: tests (``math.isfinite``) keep their meaning; compiled and plain-Python runs then
+#: agree to rounding (not bit for bit; tests/sim/test_loop.py checks 1e-12 relative).
+FAST_FP = {"contract", "reassoc"}  # a set: numba refuses a frozenset
 
 
 class SlowKernelWarning(RuntimeWarning):
@@ -107,8 +115,9 @@ def warn_if_slow() -> None:
 def njit(fn: Callable | None = None, **options: Any) -> Callable:
     """``numba.njit(cache=True)`` when numba is usable, else the function itself.
 
-    IEEE arithmetic (``error_model="numpy"``: x/0 gives inf, no exception) and no
-    ``fastmath``, so compiled and plain-Python runs agree to rounding.
+    IEEE arithmetic (``error_model="numpy"``: x/0 gives inf, no exception) and, unless
+    ``fastmath`` is passed (:data:`FAST_FP`), no reordering, so compiled and
+    plain-Python runs agree bit for bit up to the math library.
     """
     if fn is None:
         return lambda f: njit(f, **options)

@@ -51,7 +51,7 @@ from functools import cached_property
 
 import numpy as np
 
-from muarc._jit import njit
+from muarc._jit import FAST_FP, njit
 from muarc.errors import MuarcError
 
 __all__ = [
@@ -255,23 +255,26 @@ class EstimatorSettings:
         return out
 
 
-@njit
-def _proj_box_inplace(
-    theta: np.ndarray, xi: np.ndarray, gamma: np.ndarray, lo: np.ndarray, hi: np.ndarray
-) -> None:
+@njit(fastmath=FAST_FP)
+def _project(theta: np.ndarray, state: np.ndarray, params: np.ndarray, p: int) -> None:
     # eq. (12) on a box: on an active face (theta_i at a bound, xi pointing out) remove the
-    # Gamma-weighted normal component, xi <- (I - Gamma n n'/(n' Gamma n)) xi, face by face
-    p = xi.shape[0]
+    # Gamma-weighted normal component, xi <- (I - Gamma n n'/(n' Gamma n)) xi, face by face.
+    # Gamma is state[:p], xi is state[p + 1], the box is params[3 : 3 + 2p] (the layout of
+    # projection_ls_step); indexing in place, no array views: see projection_ls_step.
     for i in range(p):
-        if (theta[i] >= hi[i] and xi[i] > 0.0) or (theta[i] <= lo[i] and xi[i] < 0.0):
-            c = xi[i] / gamma[i, i]
+        xi_i = state[p + 1, i]
+        if (theta[i] >= params[3 + p + i] and xi_i > 0.0) or (
+            theta[i] <= params[3 + i] and xi_i < 0.0
+        ):
+            c = xi_i / state[i, i]
             for j in range(p):
-                xi[j] -= gamma[j, i] * c
+                state[p + 1, j] -= state[j, i] * c
 
 
 @njit
-def _lambda_max(gamma: np.ndarray, iterations: int) -> float:
-    p = gamma.shape[0]
+def _lambda_max(gamma: np.ndarray, p: int, iterations: int) -> float:
+    # power iteration on the leading p x p block of gamma (the estimator state holds two
+    # rows of workspace below Gamma: indexed in place, no array view)
     v = np.ones(p)
     w = np.empty(p)
     lam = 0.0
@@ -295,7 +298,56 @@ def _lambda_max(gamma: np.ndarray, iterations: int) -> float:
     return lam
 
 
-@njit
+@njit(inline="always", fastmath=FAST_FP)
+def _ls_update(
+    theta: np.ndarray,
+    state: np.ndarray,
+    phi: np.ndarray,
+    uf: float,
+    Ts: float,
+    params: np.ndarray,
+    p: int,
+) -> float:
+    # the body of projection_ls_step for p parameters; inlined where it is called, so a
+    # constant p lets the compiler unroll the small loops
+    alpha = params[0]
+    nu = params[1]
+    rho_m = params[2]
+    q = 0.0
+    eps = -uf
+    for i in range(p):  # state[p] = Gamma phi
+        s = 0.0
+        for j in range(p):
+            s += state[i, j] * phi[j]
+        state[p, i] = s
+        q += phi[i] * s
+        eps -= phi[i] * theta[i]
+    den = 1.0 + nu * q + Ts * q
+    inv_den = 1.0 / den  # one division: r and g below are products
+    r = eps * inv_den
+    for i in range(p):  # state[p + 1] = xi
+        state[p + 1, i] = state[p, i] * r
+    _project(theta, state, params, p)
+    for i in range(p):
+        lo = params[3 + i]
+        hi = params[3 + p + i]
+        v = theta[i] + Ts * state[p + 1, i]
+        theta[i] = lo if v < lo else (hi if v > hi else v)
+    tr = 0.0
+    for i in range(p):
+        tr += state[i, i]
+    if tr <= rho_m or _lambda_max(state, p, 100) <= rho_m:
+        f = 1.0 + alpha * Ts
+        g = Ts * inv_den
+        for i in range(p):  # upper triangle, mirrored: Gamma stays exactly symmetric
+            for j in range(i, p):
+                v = f * (state[i, j] - g * state[p, i] * state[p, j])
+                state[i, j] = v
+                state[j, i] = v
+    return eps
+
+
+@njit(fastmath=FAST_FP)
 def projection_ls_step(
     theta: np.ndarray,
     state: np.ndarray,
@@ -321,46 +373,18 @@ def projection_ls_step(
     >>> round(float(eps), 12), bool(th[0] > 0.5)
     (0.2, True)
     """
+    # The state and the parameters are indexed in place (array views cost reference counting
+    # in compiled code), and p = 4, the model of eq. (8), gets its own unrolled copy: together
+    # 2-3x faster than the generic loop at p = 4 (benchmarks/bench_sim.py).
     p = theta.shape[0]
-    gamma = state[:p]
-    alpha = params[0]
-    nu = params[1]
-    rho_m = params[2]
-    lo = params[3 : 3 + p]
-    hi = params[3 + p : 3 + 2 * p]
-    gphi = state[p]
-    q = 0.0
-    eps = 0.0
-    for i in range(p):
-        s = 0.0
-        for j in range(p):
-            s += gamma[i, j] * phi[j]
-        gphi[i] = s
-    for i in range(p):
-        q += phi[i] * gphi[i]
-        eps -= phi[i] * theta[i]
-    eps -= uf
-    den = 1.0 + nu * q + Ts * q
-    r = eps / den
-    xi = state[p + 1]
-    for i in range(p):
-        xi[i] = gphi[i] * r
-    _proj_box_inplace(theta, xi, gamma, lo, hi)
-    for i in range(p):
-        v = theta[i] + Ts * xi[i]
-        theta[i] = lo[i] if v < lo[i] else (hi[i] if v > hi[i] else v)
-    tr = 0.0
-    for i in range(p):
-        tr += gamma[i, i]
-    if tr <= rho_m or _lambda_max(gamma, 100) <= rho_m:
-        f = 1.0 + alpha * Ts
-        g = Ts / den
-        for i in range(p):  # upper triangle, mirrored: Gamma stays exactly symmetric
-            for j in range(i, p):
-                v = f * (gamma[i, j] - g * gphi[i] * gphi[j])
-                gamma[i, j] = v
-                gamma[j, i] = v
-    return eps
+    if p == 4:
+        return _ls_update(theta, state, phi, uf, Ts, params, 4)
+    return _ls_update(theta, state, phi, uf, Ts, params, p)
+
+
+@njit
+def _proj_kernel(theta: np.ndarray, state: np.ndarray, params: np.ndarray, p: int) -> None:
+    _project(theta, state, params, p)
 
 
 def _f64(a: np.ndarray, ndim: int, name: str) -> np.ndarray:
@@ -385,10 +409,17 @@ def proj_box(
     ...          np.array([0.0, -1.0]), np.array([1.0, 1.0])).tolist()
     [0.0, 1.0]
     """
-    out = _f64(xi, 1, "xi")
-    _proj_box_inplace(_f64(theta, 1, "theta"), out, _f64(gamma, 2, "gamma"),
-                      _f64(lo, 1, "lo"), _f64(hi, 1, "hi"))  # fmt: skip
-    return out
+    th = _f64(theta, 1, "theta")
+    p = th.size
+    g, x, lo_, hi_ = _f64(gamma, 2, "gamma"), _f64(xi, 1, "xi"), _f64(lo, 1, "lo"), _f64(hi, 1, "hi")
+    if g.shape != (p, p) or x.shape != (p,) or lo_.shape != (p,) or hi_.shape != (p,):
+        raise EstimatorSettingsError(
+            f"theta ({p},), xi ({p},), gamma ({p}, {p}), lo and hi ({p},) must agree, got "
+            f"{x.shape}, {g.shape}, {lo_.shape}, {hi_.shape}"
+        )
+    state = np.vstack([g, np.zeros((1, p)), x[None, :]])  # the layout of projection_ls_step
+    _proj_kernel(th, state, np.concatenate([np.zeros(3), lo_, hi_]), p)
+    return state[p + 1].copy()
 
 
 def lambda_max(gamma: np.ndarray, iterations: int = 100) -> float:
@@ -400,7 +431,10 @@ def lambda_max(gamma: np.ndarray, iterations: int = 100) -> float:
     >>> round(lambda_max(np.diag([1.0, 3.0])), 9)
     3.0
     """
-    return float(_lambda_max(_f64(gamma, 2, "gamma"), int(iterations)))
+    g = _f64(gamma, 2, "gamma")
+    if g.shape[0] != g.shape[1]:
+        raise EstimatorSettingsError(f"gamma must be square, got shape {g.shape}")
+    return float(_lambda_max(g, g.shape[0], int(iterations)))
 
 
 def ls_step(

@@ -43,9 +43,9 @@ import numpy as np
 from scipy.linalg import expm, schur
 
 from muarc import _jit
-from muarc.adaptive.estimator import filter_matrices, regressor
+from muarc.adaptive.estimator import filter_matrices, projection_ls_step, regressor
 from muarc.errors import MuarcError, MuarcInputError, MuarcTypeError
-from muarc.sim.loop_kernel import closed_loop
+from muarc.sim.loop_kernel import closed_loop, closed_loop_ls
 from muarc.sim.model import StageModel, as_stage_model
 from muarc.sim.protocols import checked_controller
 from muarc.sim.trajectory import TrajectoryLimitError, check_profile
@@ -248,9 +248,9 @@ def _plant_schur(m: StageModel, Ts: float, n_sub: int) -> dict[str, np.ndarray]:
         for G in (GE, G1):
             G[np.abs(G) <= 1e-13 * np.max(np.abs(G), axis=0, initial=0.0)] = 0.0
         Cout = np.stack([m.c_y @ X, m.c_v @ X, m.c_v2 @ X])
-        # rows [c Phi, c G_u, c G_E]: the predictor's outputs directly
-        Rout = np.concatenate([Cout @ Phi, (Cout @ Gu)[:, None], Cout @ GE], axis=1)
-        out = {"Xinv": Xinv, "Phi": Phi, "Gu": Gu, "GE": GE, "G1": G1, "Cout": Cout, "Rout": Rout}
+        # Cout G1: the kernel carries the outputs Cout x across sub-steps with it
+        out = {"Xinv": Xinv, "Phi": Phi, "Gu": Gu, "GE": GE, "G1": G1, "Cout": Cout,
+               "CG1": Cout @ G1}  # fmt: skip
         out = {k: np.ascontiguousarray(v) for k, v in out.items()}
         _readonly(*out.values())
         return out
@@ -306,8 +306,13 @@ def _filters(tau_f: float, Ts: float) -> np.ndarray:
     return _memo("filt", (tau_f, Ts), build)  # type: ignore[return-value]
 
 
-def _numba_loop() -> Callable:
-    """The compiled loop (explicit signature; compiled or loaded from the disk cache once)."""
+def _numba_loop(static_ls: bool = False) -> Callable:
+    """The compiled loop (explicit signature; compiled or loaded from the disk cache once).
+
+    ``static_ls``: the loop with the built-in projection LS step bound statically
+    (:func:`~muarc.sim.loop_kernel.closed_loop_ls`; about 10 % faster than the indirect
+    call of a first-class function per sample), else the generic loop taking the step.
+    """
 
     def build() -> Callable:
         nb = _jit.numba_module()
@@ -315,13 +320,16 @@ def _numba_loop() -> Callable:
         r1 = nt.Array(nt.float64, 1, "C", readonly=True)
         r2 = nt.Array(nt.float64, 2, "C", readonly=True)
         w1, w2, i1 = nt.float64[::1], nt.float64[:, ::1], nt.int64[::1]
+        head = (nt.Array(nt.int64, 1, "C", readonly=True), r1, r1, r1, r2, r1, r2, r2, r2, r2,
+                r1, r2, r2, r1, r1, r1, r2, r1, r2, r1)  # fmt: skip
+        tail = (r1, w2, w2, i1)
+        opts = {"cache": True, "error_model": "numpy", "nogil": True, "fastmath": _jit.FAST_FP}
+        if static_ls:
+            return nb.njit(nt.int64(*head, *tail), **opts)(closed_loop_ls)
         step = nt.FunctionType(nt.float64(w1, w2, w1, nt.float64, nt.float64, r1))
-        sig = nt.int64(nt.Array(nt.int64, 1, "C", readonly=True), r1, r1, r1, r2, r1, r2, r2,
-                       r2, r2, r1, r2, r2, r1, r1, r1, r2, r1, r2, r1, step, r1, w2, w2,
-                       i1)  # fmt: skip
-        return nb.njit(sig, cache=True, error_model="numpy", nogil=True)(closed_loop)
+        return nb.njit(nt.int64(*head, step, *tail), **opts)(closed_loop)
 
-    return _memo("kernel", "numba", build)  # type: ignore[return-value]
+    return _memo("kernel", ("numba", static_ls), build)  # type: ignore[return-value]
 
 
 def _bool(name: str, v: object) -> bool:
@@ -381,12 +389,14 @@ def _check_args(trajectory, duration, n_sub, delay, rng, e_max, kernel, check_li
     return float(T), n_sub, delay, check_limits, float(e_max)
 
 
-def _pick_kernel(kernel: str, est: object) -> tuple[str, Callable, Callable]:
+def _pick_kernel(kernel: str, est: object) -> tuple[str, Callable]:
+    """``(kernel used, loop)``; the loop takes the packed arrays of :func:`simulate`."""
     step = est.kernel_step
+    static = step is projection_ls_step
     if kernel == "python" or (kernel == "auto" and not _jit.numba_available()):
         if kernel == "auto":
             _jit.warn_if_slow()
-        return "python", _jit.pure(closed_loop), _jit.pure(step)
+        return "python", _bind(_jit.pure(closed_loop), _jit.pure(step))
     if not _jit.numba_available():
         raise KernelUnavailableError(
             f"kernel='numba' needs numba: {_jit.kernel_status()}; use kernel='auto' or 'python'"
@@ -396,7 +406,18 @@ def _pick_kernel(kernel: str, est: object) -> tuple[str, Callable, Callable]:
             "controller.estimator.kernel_step must be compiled with muarc._jit.njit for the "
             f"numba kernel, got the plain function {step!r}; pass kernel='python'"
         )
-    return "numba", _numba_loop(), step
+    if static:
+        return "numba", _numba_loop(static_ls=True)
+    return "numba", _bind(_numba_loop(), step)
+
+
+def _bind(loop: Callable, step: Callable) -> Callable:
+    """The generic loop with its estimator step argument filled in (same call as closed_loop_ls)."""
+
+    def run(*a: object) -> int:
+        return loop(*a[:20], step, *a[20:])
+
+    return run
 
 
 def simulate(
@@ -483,7 +504,7 @@ def simulate(
             f"of result arrays, more than the {avail / 2**30:.3g} GiB of available memory: "
             "simulate shorter pieces"
         )
-    used, loop, step = _pick_kernel(kernel, est)
+    used, loop = _pick_kernel(kernel, est)
     t, yd, vd, ad, phid, parked = _sampled(trajectory, Ts, N, c["beta"], c["regmap"])
     if check_limits:
         vmax, amax = trajectory.limits
@@ -515,9 +536,9 @@ def simulate(
     theta = np.empty((N, p))
     flags = np.empty(N, dtype=np.int64)
     x0 = np.ascontiguousarray(pl["Xinv"] @ model.initial_state(y0))
-    n_done = loop(ip, fp, noise, x0, pl["Phi"], pl["Gu"], pl["GE"], pl["G1"], pl["Rout"],
+    n_done = loop(ip, fp, noise, x0, pl["Phi"], pl["Gu"], pl["GE"], pl["G1"], pl["CG1"],
                   pl["Cout"], yd, phid, ck["Ak"], ck["Bk"], ck["Ck"], ck["Bawk"], c["regmap"],
-                  c["theta0"], state0, params, step, _filters(float(est.tau_f), Ts), out, theta,
+                  c["theta0"], state0, params, _filters(float(est.tau_f), Ts), out, theta,
                   flags)  # fmt: skip
     if n_done < N:
         raise SimulationDivergedError(

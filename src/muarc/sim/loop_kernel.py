@@ -1,11 +1,13 @@
 """The sampled-data loop as one kernel: compiled by numba, or plain Python (same source).
 
 :func:`closed_loop` runs the loop described in :mod:`muarc.sim.loop` on arrays
-packed by :func:`muarc.sim.simulate`.  It is compiled lazily (first run) with
-the explicit signature :data:`SIGNATURE` and cached on disk; the estimator step
-is passed as a first-class function of the signature :data:`STEP_SIGNATURE`
-(the estimator step protocol of :mod:`muarc.adaptive.estimator`), so any
-estimator kernel works with the one cached loop.  The kernel skips the zeros
+packed by :func:`muarc.sim.simulate`.  It is compiled lazily (first run) with an
+explicit signature and cached on disk; the estimator step is passed as a
+first-class function (the estimator step protocol of
+:mod:`muarc.adaptive.estimator`), so any estimator kernel works with the one
+cached loop.  :func:`closed_loop_ls` is the same loop with the built-in
+projection LS step bound statically (the compiler inlines it: no indirect call
+per sample).  Both are one source, :func:`_run`.  The kernel skips the zeros
 outside each row's band of the (block-diagonal or quasi-triangular) state
 matrices it is given.
 
@@ -16,7 +18,7 @@ Arguments (float64, C-contiguous)::
     noise   (N,)         measurement noise
     x0      (n,)         plant state at k = 0
     Phi, Gu, GE, G1      sub-step matrices (n, n), (n,), (n, 2), (n, 2)
-    Rout    (3, n + 3)   rows [c Phi, c Gu, c GE] for c = c_y, c_v, c_v2
+    CG1     (3, 2)       Cout @ G1 (carries the outputs from one sub-step to the next)
     Cout    (3, n)       rows c_y, c_v, c_v2
     yd      (N,), phid (N, p)  desired position and feedforward regressor
     Ak, Bk, Ck, Bawk     controller (nk, nk), (nk,), (nk,), (nk,)
@@ -35,9 +37,10 @@ import math
 
 import numpy as np
 
-from muarc._jit import njit
+from muarc._jit import FAST_FP, njit
+from muarc.adaptive.estimator import projection_ls_step
 
-__all__ = ["closed_loop", "row_band"]
+__all__ = ["closed_loop", "closed_loop_ls", "row_band"]
 
 
 @njit
@@ -57,7 +60,7 @@ def row_band(M: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit
+@njit(inline="always", fastmath=FAST_FP)
 def _forces(y: float, v1: float, v2: float, fp: np.ndarray) -> tuple[float, float]:
     # f1 = -a1 atan(beta v1) + Fdis + r_a sin(w y), f2 = -a2 atan(beta v2) (eq. 1 at each guideway)
     f1 = -fp[0] * math.atan(fp[2] * v1) + fp[3]
@@ -67,7 +70,7 @@ def _forces(y: float, v1: float, v2: float, fp: np.ndarray) -> tuple[float, floa
     return f1, f2
 
 
-@njit
+@njit(inline="always", fastmath=FAST_FP)
 def _row_dot(M: np.ndarray, r: int, x: np.ndarray) -> float:
     s = 0.0
     for j in range(x.shape[0]):
@@ -75,35 +78,51 @@ def _row_dot(M: np.ndarray, r: int, x: np.ndarray) -> float:
     return s
 
 
-@njit
-def _pred(Rout: np.ndarray, r: int, x: np.ndarray, up: float, f1: float, f2: float) -> float:
-    n = x.shape[0]
-    return _row_dot(Rout, r, x) + Rout[r, n] * up + Rout[r, n + 1] * f1 + Rout[r, n + 2] * f2
+@njit(inline="always", fastmath=FAST_FP)
+def _band_dot(M: np.ndarray, band: np.ndarray, r: int, x: np.ndarray) -> float:
+    # row r of M @ x over its band [band[r, 0], band[r, 1]); the 1x1 and 2x2 blocks of a
+    # real modal form (most rows) without an inner loop, which the compiler handles poorly
+    lo = band[r, 0]
+    w = band[r, 1] - lo
+    if w == 2:
+        return M[r, lo] * x[lo] + M[r, lo + 1] * x[lo + 1]
+    if w == 1:
+        return M[r, lo] * x[lo]
+    s = 0.0
+    for j in range(lo, band[r, 1]):
+        s += M[r, j] * x[j]
+    return s
 
 
-@njit
-def _substep(x, xn, up, fp, Phi, ps, Gu, GE, G1, forced, Rout, Cout) -> None:
-    """Exponential Heun (ETD2RK) step: predictor with f held, corrector with f linear."""
+@njit(inline="always", fastmath=FAST_FP)
+def _substep(x, z, o, up, fp, Phi, ps, Gu, GE, G1, forced, Cout, CG1) -> None:
+    """Exponential Heun (ETD2RK) step: predictor with f held, corrector with f linear.
+
+    ``o`` carries the outputs ``Cout @ x`` (y, v1, v2) from one sub-step to the next:
+    the predictor is ``z = Phi x + Gu up + GE f``, the corrector ``x+ = z + G1 d``, so
+    ``Cout @ x+ = Cout @ z + CG1 d`` needs no second product with the state.
+    """
     n = x.shape[0]
-    f1, f2 = _forces(_row_dot(Cout, 0, x), _row_dot(Cout, 1, x), _row_dot(Cout, 2, x), fp)
-    # predictor outputs y, v1, v2 from the rows [c Phi, c Gu, c GE]
-    g1, g2 = _forces(_pred(Rout, 0, x, up, f1, f2), _pred(Rout, 1, x, up, f1, f2),
-                     _pred(Rout, 2, x, up, f1, f2), fp)  # fmt: skip
+    f1, f2 = _forces(o[0], o[1], o[2], fp)
+    for r in range(n):
+        s = Gu[r] * up + _band_dot(Phi, ps, r, x)
+        if forced[r]:  # rows the guideway forces enter (others: structural zeros)
+            s += GE[r, 0] * f1 + GE[r, 1] * f2
+        z[r] = s
+    p0 = _row_dot(Cout, 0, z)
+    p1 = _row_dot(Cout, 1, z)
+    p2 = _row_dot(Cout, 2, z)
+    g1, g2 = _forces(p0, p1, p2, fp)
     d1 = g1 - f1
     d2 = g2 - f2
     for r in range(n):
-        s = 0.0
-        for j in range(ps[r, 0], ps[r, 1]):
-            s += Phi[r, j] * x[j]
-        s += Gu[r] * up
-        if forced[r]:  # rows the guideway forces enter (others: structural zeros)
-            s += (GE[r, 0] * f1 + GE[r, 1] * f2) + (G1[r, 0] * d1 + G1[r, 1] * d2)
-        xn[r] = s
-    for r in range(n):
-        x[r] = xn[r]
+        x[r] = z[r] + (G1[r, 0] * d1 + G1[r, 1] * d2) if forced[r] else z[r]
+    o[0] = p0 + (CG1[0, 0] * d1 + CG1[0, 1] * d2)
+    o[1] = p1 + (CG1[1, 0] * d1 + CG1[1, 1] * d2)
+    o[2] = p2 + (CG1[2, 0] * d1 + CG1[2, 1] * d2)
 
 
-def closed_loop(ip, fp, noise, x0, Phi, Gu, GE, G1, Rout, Cout, yd, phid, Ak, Bk, Ck, Bawk,
+def closed_loop(ip, fp, noise, x0, Phi, Gu, GE, G1, CG1, Cout, yd, phid, Ak, Bk, Ck, Bawk,
                 regmap, theta0, state0, est_params, step, filt, out, theta_out,
                 flags):  # fmt: skip
     """Run the loop (module docstring); returns the number of samples completed.
@@ -113,7 +132,7 @@ def closed_loop(ip, fp, noise, x0, Phi, Gu, GE, G1, Rout, Cout, yd, phid, Ak, Bk
     ----------
     ip, fp : ndarray
         Integer and float parameters of the loop (layout in the module docstring).
-    noise, x0, Phi, Gu, GE, G1, Rout, Cout, yd, phid : ndarray
+    noise, x0, Phi, Gu, GE, G1, CG1, Cout, yd, phid : ndarray
         Noise, initial state, discretised plant, reference and regressor data.
     Ak, Bk, Ck, Bawk, regmap, theta0, state0, est_params, step, filt : ndarray
         Controller, adaptation and filter data.
@@ -133,6 +152,47 @@ def closed_loop(ip, fp, noise, x0, Phi, Gu, GE, G1, Rout, Cout, yd, phid, Ak, Bk
     >>> from muarc.sim.loop_kernel import closed_loop
     >>> n_done = closed_loop(*packed_arrays)  # doctest: +SKIP
     """
+    return _run(ip, fp, noise, x0, Phi, Gu, GE, G1, CG1, Cout, yd, phid, Ak, Bk, Ck, Bawk,
+                regmap, theta0, state0, est_params, step, filt, out, theta_out,
+                flags)  # fmt: skip
+
+
+def closed_loop_ls(ip, fp, noise, x0, Phi, Gu, GE, G1, CG1, Cout, yd, phid, Ak, Bk, Ck, Bawk,
+                   regmap, theta0, state0, est_params, filt, out, theta_out,
+                   flags):  # fmt: skip
+    """:func:`closed_loop` with the projection LS step bound statically (no ``step`` argument).
+
+    Parameters
+    ----------
+    ip, fp, noise, x0, Phi, Gu, GE, G1, CG1, Cout, yd, phid : ndarray
+        As :func:`closed_loop`.
+    Ak, Bk, Ck, Bawk, regmap, theta0, state0, est_params, filt : ndarray
+        As :func:`closed_loop`; ``est_params`` are those of
+        :func:`muarc.adaptive.projection_ls_step`.
+    out, theta_out, flags : ndarray
+        Output buffers, filled in place.
+
+    Returns
+    -------
+    int
+        Number of samples completed.
+
+    Examples
+    --------
+    :func:`muarc.sim.simulate` calls it for the built-in estimator:
+
+    >>> from muarc.sim.loop_kernel import closed_loop_ls
+    >>> n_done = closed_loop_ls(*packed_arrays)  # doctest: +SKIP
+    """
+    return _run(ip, fp, noise, x0, Phi, Gu, GE, G1, CG1, Cout, yd, phid, Ak, Bk, Ck, Bawk,
+                regmap, theta0, state0, est_params, projection_ls_step, filt, out, theta_out,
+                flags)  # fmt: skip
+
+
+@njit(inline="always", fastmath=FAST_FP)
+def _run(ip, fp, noise, x0, Phi, Gu, GE, G1, CG1, Cout, yd, phid, Ak, Bk, Ck, Bawk,
+         regmap, theta0, state0, est_params, step, filt, out, theta_out, flags):  # fmt: skip
+    # the loop of both entry points (inlined into each: one source, two compiled loops)
     N, n_sub, adapt, delay = ip[0], ip[1], ip[2] != 0, ip[3] != 0
     umax, emax, beta_c, y0, Ts, q, Dk = fp[6], fp[7], fp[8], fp[9], fp[10], fp[11], fp[12]
     n = x0.shape[0]
@@ -145,23 +205,32 @@ def closed_loop(ip, fp, noise, x0, Phi, Gu, GE, G1, Rout, Cout, yd, phid, Ak, Bk
         forced[r] = GE[r, 0] != 0.0 or GE[r, 1] != 0.0 or G1[r, 0] != 0.0 or G1[r, 1] != 0.0
     x = x0.copy()
     xn = np.empty(n)
+    o = np.empty(3)  # outputs Cout @ x, carried by _substep
+    for r in range(3):
+        o[r] = _row_dot(Cout, r, x)
     xk = np.zeros(nk)
     xkn = np.empty(nk)
     th = theta0.copy()
     st = state0.copy()
     phi = np.empty(p)
+    plain = p == 4
+    for r in range(p):
+        for c in range(4):
+            plain = plain and regmap[r, c] == (1.0 if r == c else 0.0)
     basis = np.empty(4)
     # Hf filter states [Hf w, s Hf w] of the position, Sf(v_m) and the held input
     zy0, zy1, zs0, zs1, zu0, zu1 = y0, 0.0, 0.0, 0.0, 0.0, 0.0
     ym_prev = 0.0
     u_prev = 0.0  # last computed u (for the delay)
     up_last = 0.0  # u held over the previous period
+    inv_q = 1.0 / q if q > 0.0 else 0.0  # products in the loop, not divisions
+    inv_ts = 1.0 / Ts
     for i in range(N):
-        y = _row_dot(Cout, 0, x)
+        y = o[0]
         ym = y + noise[i]
         if q > 0.0:
-            ym = q * np.rint(ym / q)
-        vm = 0.0 if i == 0 else (ym - ym_prev) / Ts
+            ym = q * np.rint(ym * inv_q)
+        vm = 0.0 if i == 0 else (ym - ym_prev) * inv_ts
         ym_old = ym_prev
         ym_prev = ym
         e = ym - yd[i]
@@ -186,10 +255,7 @@ def closed_loop(ip, fp, noise, x0, Phi, Gu, GE, G1, Rout, Cout, yd, phid, Ak, Bk
             theta_out[i, j] = th[j]
         flags[i] = 1 if u != ucmd else 0
         for r in range(nk):
-            s = 0.0
-            for j in range(ks[r, 0], ks[r, 1]):
-                s += Ak[r, j] * xk[j]
-            xkn[r] = s + Bk[r] * w + Bawk[r] * (u - ucmd)
+            xkn[r] = _band_dot(Ak, ks, r, xk) + Bk[r] * w + Bawk[r] * (u - ucmd)
         for r in range(nk):
             xk[r] = xkn[r]
         up = u_prev if delay else u
@@ -212,13 +278,17 @@ def closed_loop(ip, fp, noise, x0, Phi, Gu, GE, G1, Rout, Cout, yd, phid, Ak, Bk
             basis[1] = -h1
             basis[2] = -zs0
             basis[3] = 1.0
-            for r in range(p):
-                phi[r] = (regmap[r, 0] * basis[0] + regmap[r, 1] * basis[1]
-                          + regmap[r, 2] * basis[2] + regmap[r, 3] * basis[3])  # fmt: skip
+            if plain:  # regmap = I: phi is the basis itself (the same numbers, 16 products fewer)
+                for r in range(4):
+                    phi[r] = basis[r]
+            else:
+                for r in range(p):
+                    phi[r] = (regmap[r, 0] * basis[0] + regmap[r, 1] * basis[1]
+                              + regmap[r, 2] * basis[2] + regmap[r, 3] * basis[3])  # fmt: skip
             out[6, i] = step(th, st, phi, zu0, Ts, est_params)
         else:
             out[6, i] = 0.0
         up_last = up
         for _ in range(n_sub):
-            _substep(x, xn, up, fp, Phi, ps, Gu, GE, G1, forced, Rout, Cout)
+            _substep(x, xn, o, up, fp, Phi, ps, Gu, GE, G1, forced, Cout, CG1)
     return N
