@@ -120,7 +120,7 @@ def test_paper_plant_units_independent_and_shift():
     r_um = hinfsyn(paper_generalized_plant(units="um"))
     r_m = hinfsyn(paper_generalized_plant(units="m"))
     assert r_um.gamma == pytest.approx(r_m.gamma, rel=1e-6)
-    # SPEC section 4: the printed weights give a floor of gamma = 100 (|wu(0) wd(0)|)
+    # paper §4.2: the printed weights give a floor of gamma = 100 (|wu(0) wd(0)|)
     assert 100.0 < r_um.gamma < 100.0 * (1 + 1e-3)
     # default: the unshifted plant first (the integrator of G1 is stabilisable and
     # detectable); its bracket closes, so no jw-shifted design is used

@@ -39,6 +39,33 @@ def test_hsv_match_slicot_and_error_bound():
     assert r.order == r.K.nstates == 4
 
 
+def test_slicot_path_equals_own_square_root_code():
+    """Plain truncation runs SLICOT AB09AD; muarc's square-root code (kept for the
+    weighted method) is the independent reference: the same reduced model."""
+    import scipy.linalg as sla
+
+    from muarc.robust.reduction import _btruncate
+
+    rng = np.random.default_rng(11)
+    a = rng.standard_normal((12, 12))
+    a -= (np.max(np.linalg.eigvals(a).real) + 0.3) * np.eye(12)
+    b, c = rng.standard_normal((12, 2)), rng.standard_normal((2, 12))
+    r = reduce_controller(ct.ss(a, b, c, 0), 5)
+    p = sla.solve_continuous_lyapunov(a, -b @ b.T)
+    q = sla.solve_continuous_lyapunov(a.T, -c.T @ c)
+    ar, br, cr, hsv = _btruncate(a, b, c, p, q, 5)
+    np.testing.assert_allclose(r.hankel_singular_values, hsv, rtol=1e-8, atol=1e-12 * hsv[0])
+    w = np.logspace(-2, 3, 60)
+    own = ct.ss(ar, br, cr, 0)(1j * w)
+    np.testing.assert_allclose(r.K(1j * w), own, rtol=1e-7, atol=1e-10 * np.max(np.abs(own)))
+
+
+def test_order_above_minimal_order_is_refused():
+    K = ct.ss(np.diag([-1.0, -2.0, -3.0]), [[1.0], [1.0], [0.0]], [[1.0, 1.0, 1.0]], 0)
+    with pytest.raises(ReductionError, match="numerically minimal order 2"):
+        reduce_controller(K, 3)
+
+
 def test_keeps_integrator_exactly():
     K = ct.tf2ss(ct.tf([1.0, 3.0, 2.0], [1.0, 10.0, 30.0, 0.0]))  # pole at 0
     r = reduce_controller(K, 1)

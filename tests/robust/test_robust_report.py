@@ -78,7 +78,7 @@ def test_bad_inputs(siso, K, blk, match):
 
 
 def test_printed_K_rs_peak_grid_free_and_refined():
-    # SPEC section 4: |wunc T| of the printed K (eq. 20) peaks at ~1.09 near 1330 rad/s.
+    # paper §4.2: |wunc T| of the printed K (eq. 20) peaks at ~1.09 near 1330 rad/s.
     # That peak (G3's lightly damped pair) is narrower than the default log grid.
     from muarc.studies.chen2013 import paper, paper_generalized_plant
 

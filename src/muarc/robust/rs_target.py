@@ -1,6 +1,6 @@
 """Performance-scale search: the best performance that keeps a robust-stability margin.
 
-With the paper's printed weights (SPEC §4) nominal performance alone cannot
+With the paper's printed weights (paper §4.2) nominal performance alone cannot
 go below γ = 100, so a robust-performance design with μ_RP < 1 does not
 exist.  A well-posed variant: multiply the performance outputs by ρ > 0 and
 look for the largest ρ (most demanding performance) whose D-K design still has
