@@ -1,23 +1,26 @@
 """Benchmark: a campaign of 20 s C1 runs, serial against a local Dask cluster of 2 workers.
 
-In one process:
+In one process, chunk by chunk (``--chunk`` runs), three ways in a rotating order
+(each first, second and third in turn) so that a drift of the machine's speed, large
+on this shared 2-core VM, hits all three alike:
 
-1. *bare loop* against *engine, serial*, interleaved in chunks in A B B A order
-   (so a drift of the machine's load hits both alike): the bare loop draws the same parameters and
-   calls ``run_paper_case`` + ``tracking_metrics`` itself (with the same
-   pre-discretised K, as any loop would); the engine runs the same runs with
-   ``run_campaign(workers=1)`` (seeds, draws, batches, Parquet writes, manifest;
-   each chunk a ``--resume`` of the campaign, so its fixed costs count once per
-   chunk).  Per-run overhead = engine time / bare time - 1 (goal <= 5 %).
-   A second estimate times the case function inside the engine.
-2. the whole campaign again on ``LocalCluster(2)`` (one thread per worker):
-   runs/s, with and without the cluster start-up; speed-up against the serial
-   engine (goal >= 1.7x on 2 cores); its results must equal the serial ones bit
-   for bit.
+1. *bare loop*: draws the same parameters and calls ``run_paper_case`` +
+   ``tracking_metrics`` itself (with the same pre-discretised K, as any loop would);
+2. *engine, serial*: the same runs by ``run_campaign(workers=1)`` (seeds, draws,
+   batches, Parquet writes, manifest; each chunk a ``--resume`` of the campaign, so
+   its fixed costs count once per chunk).  Per-run overhead = engine time / bare time
+   - 1 (goal <= 5 %); a second estimate times the case function inside the engine;
+3. *engine, LocalCluster(2)* (one thread per worker, started once by
+   :func:`muarc.campaign.executors.open_executor`, each chunk a ``--resume`` through
+   ``scheduler=`` its address): speed-up against the serial engine (goal >= 1.7x on
+   2 cores), on the chunks alone and with the cluster's start-up (spawn, imports,
+   the kernels loaded in each worker) added once.  Its results must equal the
+   serial ones bit for bit;
+4. *two plain processes* (``concurrent.futures.ProcessPoolExecutor(2)``, started
+   once), each running the bare loop on half of the chunk: the speed-up this machine
+   gives two processes of this work at all, the ceiling for any engine.
 
 Run: ``python benchmarks/bench_campaign.py [--runs 2000] [--chunk 250] [--duration 20]``.
-The ratios are what to compare across machines (another helper is making
-``run_paper_case`` faster: the overhead ratio then grows, the speed-up should not move).
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ import numpy as np
 
 import muarc.studies.chen2013.campaigns as camp
 from muarc.campaign import parse_spec, read_results, register_case, run_campaign
+from muarc.campaign.executors import open_executor
 from muarc.campaign.spec import draw_seed
 from muarc.metrics import tracking_metrics
 from muarc.plant import twin as _twin
@@ -101,6 +105,11 @@ def bare_loop(runs: range, duration: float, K) -> float:
     return time.perf_counter() - t0
 
 
+def _bare_half(runs: range, duration: float) -> float:
+    """The bare loop in a pool process (the K is built there once)."""
+    return bare_loop(runs, duration, camp._feedback("paper"))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=2000)
@@ -115,39 +124,74 @@ def main() -> None:
         bare_loop(range(2), dur, K)  # warm: kernel loaded, caches filled
         # warm the engine too (pyarrow and the report-free path imported once)
         run_campaign(spec_for(1, dur), work / "warm", workers=1, quiet=True, report=False)
-        t_bare = t_eng = 0.0
+        t0 = time.perf_counter()
+        ex = open_executor(2)  # the cluster a campaign with --workers 2 starts
+        address = ex.cluster.scheduler_address
+        # warm-up on the cluster (imports, kernels loaded from disk in each worker)
+        run_campaign(spec_for(2, dur), work / "warm-dask", scheduler=address, quiet=True,
+                     report=False, batch_size=1)  # fmt: skip
+        t_start = time.perf_counter() - t0
+        from concurrent.futures import ProcessPoolExecutor
+        from multiprocessing import get_context
+
+        pool = ProcessPoolExecutor(2, mp_context=get_context("spawn"))
+        list(pool.map(_bare_half, [range(0, 2), range(2, 4)], [dur, dur]))  # warm
+        t_bare = t_eng = t_dask = t_pool = 0.0
         case_time = 0.0
+        load1 = os.getloadavg()[0]
         for i, start in enumerate(range(0, n, chunk)):
             stop = min(n, start + chunk)
-            # A B B A ...: a drift of the machine's load does not favour either
-            first_bare = i % 2 == 0
-            if first_bare:
-                t_bare += bare_loop(range(start, stop), dur, K)
-            _CASE_TIME[0] = 0.0
-            _cold_plants()
-            t0 = time.perf_counter()
-            run_campaign(
-                spec_for(stop, dur, "bench-paper"),
-                work / "serial",
-                workers=1,
-                resume=True,
-                quiet=True,
-                report=False,
-                batch_size=chunk,
-            )
-            t_eng += time.perf_counter() - t0
-            case_time += _CASE_TIME[0]
-            if not first_bare:
-                t_bare += bare_loop(range(start, stop), dur, K)
+
+            def bare() -> float:
+                return bare_loop(range(start, stop), dur, K)
+
+            def engine() -> float:
+                _CASE_TIME[0] = 0.0
+                _cold_plants()
+                t0 = time.perf_counter()
+                run_campaign(spec_for(stop, dur, "bench-paper"), work / "serial", workers=1,
+                             resume=True, quiet=True, report=False, batch_size=chunk)  # fmt: skip
+                return time.perf_counter() - t0
+
+            def dask() -> float:
+                t0 = time.perf_counter()
+                # one task per worker and chunk, as the plain processes get (a campaign run
+                # whole has batches of up to 250 and connects once)
+                run_campaign(spec_for(stop, dur), work / "dask", scheduler=address, resume=True,
+                             quiet=True, report=False, batch_size=-(-(stop - start) // 2))  # fmt: skip
+                return time.perf_counter() - t0
+
+            def plain2() -> float:
+                mid = (start + stop) // 2
+                t0 = time.perf_counter()
+                list(pool.map(_bare_half, [range(start, mid), range(mid, stop)], [dur, dur]))
+                return time.perf_counter() - t0
+
+            # each way at each position alike (the rotations and their reverses)
+            ways = [bare, engine, dask, plain2]
+            rot = ways[i % 4 :] + ways[: i % 4]
+            order = rot if (i // 4) % 2 == 0 else rot[::-1]
+            for pos, step in enumerate(order):
+                dt = step()
+                if os.environ.get("BENCH_TRACE"):
+                    print(f"    chunk {i} pos {pos} {step.__name__}: {dt / (stop - start) * 1e3:.1f} ms/run")
+                if step is bare:
+                    t_bare += dt
+                elif step is engine:
+                    t_eng += dt
+                    case_time += _CASE_TIME[0]
+                elif step is dask:
+                    t_dask += dt
+                else:
+                    t_pool += dt
             print(
                 f"  {stop}/{n}: bare {t_bare / stop * 1e3:.1f} ms/run, engine "
-                f"{t_eng / stop * 1e3:.1f} ms/run",
+                f"{t_eng / stop * 1e3:.1f} ms/run, LocalCluster(2) {t_dask / stop * 1e3:.1f} "
+                "ms/run",
                 flush=True,
             )
-        load1 = os.getloadavg()[0]
-        t0 = time.perf_counter()
-        res = run_campaign(spec_for(n, dur), work / "dask", workers=2, quiet=True, report=False)
-        t_dask = time.perf_counter() - t0
+        ex.close()
+        pool.shutdown()
         load2 = os.getloadavg()[0]
         a = read_results(work / "serial").drop(["message"])
         b = read_results(work / "dask").drop(["message"])
@@ -167,11 +211,13 @@ def main() -> None:
         f"\n{n} runs of a {dur:g} s C1 case (low speed, K of eq. 20, twin spread); "
         f"{os.cpu_count()} cores, load average {load0:.1f} / {load1:.1f} / {load2:.1f}"
     )
+    t_dask_all = t_dask + t_start
     rows = [
         ("bare loop of run_paper_case", n / t_bare, t_bare),
         ("engine, serial (workers=1)", n / t_eng, t_eng),
-        ("engine, LocalCluster(2), with start-up", n / t_dask, t_dask),
-        ("engine, LocalCluster(2), batches only", n / res.run_s, res.run_s),
+        ("engine, LocalCluster(2), with start-up", n / t_dask_all, t_dask_all),
+        ("engine, LocalCluster(2), chunks only", n / t_dask, t_dask),
+        ("bare loop in two plain processes", n / t_pool, t_pool),
     ]
     for name, rate, t in rows:
         print(f"  {name:<42}{rate:>8.2f} runs/s {t:>9.1f} s")
@@ -180,8 +226,12 @@ def main() -> None:
         f"(goal <= 5 %); outside the case function: {100 * (t_eng / case_time - 1):.1f} %"
     )
     print(
-        f"  speed-up LocalCluster(2) vs serial engine: {t_eng / t_dask:.2f}x with start-up, "
-        f"{t_eng / res.run_s:.2f}x batches only (goal >= 1.7x); batches of {res.batch_size}"
+        f"  speed-up LocalCluster(2) vs serial engine: {t_eng / t_dask_all:.2f}x with start-up "
+        f"({t_start:.1f} s), {t_eng / t_dask:.2f}x chunks only (goal >= 1.7x)"
+    )
+    print(
+        f"  this machine's ceiling, two plain processes vs one: {t_bare / t_pool:.2f}x; "
+        f"LocalCluster(2) reaches {(t_eng / t_dask) / (t_bare / t_pool):.0%} of it (chunks only)"
     )
     print(f"  results of the 2 workers equal the serial ones bit for bit: {same}")
 

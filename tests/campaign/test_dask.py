@@ -100,3 +100,26 @@ def test_scheduler_file_connects_to_the_cluster(cluster, tmp_path, capsys):
                  "--quiet"]) == 0  # fmt: skip
     assert "(10 of 10 runs; 0 diverged, 0 failed; 10 computed now)" in capsys.readouterr().out
     assert_every_run_once(read_results(tmp_path / "o"), 10)
+
+
+@pytest.mark.parametrize(
+    ("exported", "in_worker"),
+    [
+        ("65536", None),  # Dask's default, left by a cluster started before: taken out
+        ("1048576", "1048576"),  # the user's own value: kept
+    ],
+)
+def test_local_workers_start_with_adaptive_malloc(monkeypatch, exported, in_worker):
+    """Dask's MALLOC_TRIM_THRESHOLD_ makes every run's arrays fault in again (about 1.8x
+    slower runs): the engine's local cluster spawns its workers without it."""
+    from muarc.campaign.executors import DaskExecutor, open_executor
+
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", exported)
+    ex = open_executor(2)
+    try:
+        assert isinstance(ex, DaskExecutor)
+        seen = ex.client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+        assert sorted(seen.values(), key=str) == [in_worker, in_worker]
+    finally:
+        ex.close()
+    assert os.environ["MALLOC_TRIM_THRESHOLD_"] == exported  # this process: put back

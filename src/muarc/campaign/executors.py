@@ -24,6 +24,7 @@ import os
 import re
 import sys
 from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -125,6 +126,37 @@ class DaskExecutor:
         finally:
             if self.cluster is not None:
                 self.cluster.close(timeout=10)
+
+
+_TRIM = "MALLOC_TRIM_THRESHOLD_"
+
+
+@contextmanager
+def _adaptive_malloc() -> Iterator[None]:
+    """Spawn the local workers with glibc's adaptive malloc (without Dask's trim setting).
+
+    Dask's nanny starts workers with ``MALLOC_TRIM_THRESHOLD_=65536``, which turns off
+    glibc's adaptive mmap threshold: every array of a run (a 20 s case allocates about
+    15 MB) is then a fresh mmap whose pages fault in again.  Measured on this project's
+    2-core machine: 92-101 ms a run in a worker instead of 55 ms, the gap between 1.0x
+    and 1.7x on 2 cores.  A default cluster started earlier in the same process leaves
+    Dask's value in ``os.environ`` (Dask's documented behaviour); that value is taken out
+    for the spawn and put back.  Any other value in the environment is the user's: kept.
+    """
+    import dask
+
+    key = f"distributed.nanny.pre-spawn-environ.{_TRIM}"
+    default = dask.config.get(key, None)
+    saved = os.environ.get(_TRIM)
+    dropped = default is not None and saved == str(default)
+    if dropped:
+        del os.environ[_TRIM]
+    try:
+        with dask.config.set({key: None}):
+            yield
+    finally:
+        if dropped:
+            os.environ[_TRIM] = saved  # type: ignore[assignment]
 
 
 def _import_distributed():
@@ -239,14 +271,15 @@ def open_executor(
         )
         return SerialExecutor("dask.distributed not installed")
     try:
-        cluster = distributed.LocalCluster(
-            n_workers=n,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=":0",  # a free port: no clash with another cluster
-            # warnings of the workers' shutdown ("still alive after 4 s, killing") are noise
-            silence_logs=logging.ERROR,
-        )
+        with _adaptive_malloc():
+            cluster = distributed.LocalCluster(
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",  # a free port: no clash with another cluster
+                # warnings of the workers' shutdown ("still alive after 4 s, killing") are noise
+                silence_logs=logging.ERROR,
+            )
     except Exception as exc:  # any start-up failure becomes one clear error
         raise SchedulerError(f"could not start a local Dask cluster: {exc}") from exc
     client = distributed.Client(cluster, set_as_default=False)
