@@ -85,19 +85,22 @@ def main() -> None:
     run_paper_case("C1", "low")
     warm = _best(lambda: run_paper_case("C1", "low"), 9)
     rows.append(("run_paper_case, warm", *warm))
+    run_paper_case("C2", "low")
+    rows.append(("run_paper_case C2 (no adaptation), warm",
+                 *_best(lambda: run_paper_case("C2", "low"), 9)))  # fmt: skip
 
     # the kernel alone: the same packed arrays, called directly
     cap: dict[str, tuple] = {}
     pick = _loop._pick_kernel
 
     def spy(kernel, est):
-        used, loop, step = pick(kernel, est)
+        used, loop = pick(kernel, est)
 
         def run(*args):
             cap["call"] = (loop, args)
             return loop(*args)
 
-        return used, run, step
+        return used, run
 
     _loop._pick_kernel = spy
     try:

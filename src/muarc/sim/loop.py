@@ -497,7 +497,8 @@ def simulate(
     p = c["theta0"].size
     N = round(T / Ts) + 1
     need = N * (8 * (15 + 2 * p) + 1)  # t yd vd ad noise, 7 outputs, flags, e e_true, phid
-    avail = _available_memory()
+    # /proc/meminfo is read only for runs that could come near it (1 GiB of arrays or more)
+    avail = _available_memory() if need > 2**30 else np.inf
     if need > avail:
         raise SimulationInputError(
             f"duration = {T:g} s at Ts = {Ts:g} s is {N} samples, about {need / 2**30:.3g} GiB "
@@ -508,7 +509,8 @@ def simulate(
     t, yd, vd, ad, phid, parked = _sampled(trajectory, Ts, N, c["beta"], c["regmap"])
     if check_limits:
         vmax, amax = trajectory.limits
-        check_profile(vd, ad, vmax, amax)
+        # once per sampled trajectory (cached with it): a failed check raises and is not cached
+        _memo("profile", (trajectory, Ts, N), lambda: check_profile(vd, ad, vmax, amax) or True)
         force = model.mass * amax + model.viscous * vmax + model.coulomb_force
         if force > model.u_max:
             raise TrajectoryLimitError(
