@@ -142,10 +142,10 @@ def main() -> None:
         for i, start in enumerate(range(0, n, chunk)):
             stop = min(n, start + chunk)
 
-            def bare() -> float:
+            def bare(start: int = start, stop: int = stop) -> float:
                 return bare_loop(range(start, stop), dur, K)
 
-            def engine() -> float:
+            def engine(stop: int = stop) -> float:
                 _CASE_TIME[0] = 0.0
                 _cold_plants()
                 t0 = time.perf_counter()
@@ -153,15 +153,16 @@ def main() -> None:
                              resume=True, quiet=True, report=False, batch_size=chunk)  # fmt: skip
                 return time.perf_counter() - t0
 
-            def dask() -> float:
+            def dask(start: int = start, stop: int = stop) -> float:
                 t0 = time.perf_counter()
                 # one task per worker and chunk, as the plain processes get (a campaign run
                 # whole has batches of up to 250 and connects once)
+                half = -(-(stop - start) // 2)
                 run_campaign(spec_for(stop, dur), work / "dask", scheduler=address, resume=True,
-                             quiet=True, report=False, batch_size=-(-(stop - start) // 2))  # fmt: skip
+                             quiet=True, report=False, batch_size=half)  # fmt: skip
                 return time.perf_counter() - t0
 
-            def plain2() -> float:
+            def plain2(start: int = start, stop: int = stop) -> float:
                 mid = (start + stop) // 2
                 t0 = time.perf_counter()
                 list(pool.map(_bare_half, [range(start, mid), range(mid, stop)], [dur, dur]))
@@ -174,7 +175,8 @@ def main() -> None:
             for pos, step in enumerate(order):
                 dt = step()
                 if os.environ.get("BENCH_TRACE"):
-                    print(f"    chunk {i} pos {pos} {step.__name__}: {dt / (stop - start) * 1e3:.1f} ms/run")
+                    per_run = dt / (stop - start) * 1e3
+                    print(f"    chunk {i} pos {pos} {step.__name__}: {per_run:.1f} ms/run")
                 if step is bare:
                     t_bare += dt
                 elif step is engine:

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import time
 
-import control as ct
 import numpy as np
 import scipy.linalg as sla
 import slycot

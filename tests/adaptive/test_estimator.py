@@ -177,3 +177,22 @@ def test_convergence_on_exact_regression_data():
         est.step(np.array([-hy[2], -hy[1], -zs[0], 1.0]), zu[0])
     np.testing.assert_allclose(est.theta, theta, rtol=0.05)
     assert est.theta[0] == pytest.approx(0.61, rel=0.005)
+
+
+@pytest.mark.parametrize(
+    ("call", "msg"),
+    [
+        (
+            lambda: proj_box(np.zeros(2), np.zeros(3), np.eye(2), np.zeros(2), np.ones(2)),
+            r"theta \(2,\), xi \(2,\), gamma \(2, 2\), lo and hi \(2,\) must agree, got \(3,\)",
+        ),
+        (
+            lambda: proj_box(np.zeros(2), np.zeros(2), np.eye(3), np.zeros(2), np.ones(2)),
+            r"must agree, got \(2,\), \(3, 3\)",
+        ),
+        (lambda: lambda_max(np.ones((2, 3))), r"gamma must be square, got shape \(2, 3\)"),
+    ],
+)
+def test_bad_shapes_are_named(call, msg):
+    with pytest.raises(EstimatorSettingsError, match=msg):
+        call()

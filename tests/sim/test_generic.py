@@ -117,8 +117,12 @@ def test_any_estimator_of_the_step_protocol():
     runs = [simulate(ctrl, MOTION, twin=RIGID, duration=3.0, kernel=k) for k in kernels]
     th = runs[0].theta_hat
     assert np.all(np.isfinite(th)) and abs(th[-1, 0] - M) < abs(th[0, 0] - M)  # it learns
+    # the compiled loop fuses multiply-adds (muarc._jit.FAST_FP): the two executions agree
+    # to rounding accumulated over the N samples of the integral theta_hat is (see
+    # tests/sim/test_loop.py::test_numba_kernel_equals_python_kernel)
+    tol = 1e-12 * np.max(np.abs(th)) * np.sqrt(th.shape[0])
     for r in runs[1:]:
-        np.testing.assert_allclose(r.theta_hat, th, rtol=1e-12, atol=1e-15)
+        assert np.max(np.abs(r.theta_hat - th)) <= tol
 
 
 def test_python_version_of_a_kernel_runs_no_compiled_code():

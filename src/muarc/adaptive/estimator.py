@@ -411,7 +411,8 @@ def proj_box(
     """
     th = _f64(theta, 1, "theta")
     p = th.size
-    g, x, lo_, hi_ = _f64(gamma, 2, "gamma"), _f64(xi, 1, "xi"), _f64(lo, 1, "lo"), _f64(hi, 1, "hi")
+    g, x = _f64(gamma, 2, "gamma"), _f64(xi, 1, "xi")
+    lo_, hi_ = _f64(lo, 1, "lo"), _f64(hi, 1, "hi")
     if g.shape != (p, p) or x.shape != (p,) or lo_.shape != (p,) or hi_.shape != (p,):
         raise EstimatorSettingsError(
             f"theta ({p},), xi ({p},), gamma ({p}, {p}), lo and hi ({p},) must agree, got "

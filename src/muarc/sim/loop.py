@@ -412,7 +412,7 @@ def _pick_kernel(kernel: str, est: object) -> tuple[str, Callable]:
 
 
 def _bind(loop: Callable, step: Callable) -> Callable:
-    """The generic loop with its estimator step argument filled in (same call as closed_loop_ls)."""
+    """The generic loop with its estimator step filled in (called as closed_loop_ls is)."""
 
     def run(*a: object) -> int:
         return loop(*a[:20], step, *a[20:])
