@@ -310,8 +310,9 @@ def _numba_loop(static_ls: bool = False) -> Callable:
     """The compiled loop (explicit signature; compiled or loaded from the disk cache once).
 
     ``static_ls``: the loop with the built-in projection LS step bound statically
-    (:func:`~muarc.sim.loop_kernel.closed_loop_ls`; about 10 % faster than the indirect
-    call of a first-class function per sample), else the generic loop taking the step.
+    (:func:`~muarc.sim.loop_kernel.closed_loop_ls`: no indirect call per sample, the
+    compiler may inline the step; 6 ms of 53 on the 20 s C1 case before the other speed-ups,
+    within the noise after them), else the generic loop taking the step.
     """
 
     def build() -> Callable:
