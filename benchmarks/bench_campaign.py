@@ -31,6 +31,8 @@ import os
 import shutil
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
@@ -119,6 +121,7 @@ def main() -> None:
     n, chunk, dur = args.runs, args.chunk, args.duration
     K = camp._feedback("paper")
     work = Path(tempfile.mkdtemp(prefix="muarc-bench-campaign-"))
+    ex = pool = None
     try:
         load0 = os.getloadavg()[0]
         bare_loop(range(2), dur, K)  # warm: kernel loaded, caches filled
@@ -131,69 +134,55 @@ def main() -> None:
         run_campaign(spec_for(2, dur), work / "warm-dask", scheduler=address, quiet=True,
                      report=False, batch_size=1)  # fmt: skip
         t_start = time.perf_counter() - t0
-        from concurrent.futures import ProcessPoolExecutor
-        from multiprocessing import get_context
-
         pool = ProcessPoolExecutor(2, mp_context=get_context("spawn"))
         list(pool.map(_bare_half, [range(0, 2), range(2, 4)], [dur, dur]))  # warm
-        t_bare = t_eng = t_dask = t_pool = 0.0
         case_time = 0.0
+
+        def bare(start: int, stop: int) -> None:
+            bare_loop(range(start, stop), dur, K)
+
+        def engine(start: int, stop: int) -> None:
+            nonlocal case_time
+            _CASE_TIME[0] = 0.0
+            _cold_plants()
+            run_campaign(spec_for(stop, dur, "bench-paper"), work / "serial", workers=1,
+                         resume=True, quiet=True, report=False, batch_size=chunk)  # fmt: skip
+            case_time += _CASE_TIME[0]
+
+        def dask(start: int, stop: int) -> None:
+            # one task per worker and chunk, as the plain processes get (a campaign run
+            # whole has batches of up to 250 and connects once)
+            half = -(-(stop - start) // 2)
+            run_campaign(spec_for(stop, dur), work / "dask", scheduler=address, resume=True,
+                         quiet=True, report=False, batch_size=half)  # fmt: skip
+
+        def plain2(start: int, stop: int) -> None:
+            mid = (start + stop) // 2
+            list(pool.map(_bare_half, [range(start, mid), range(mid, stop)], [dur, dur]))
+
+        ways = [bare, engine, dask, plain2]
+        spent = dict.fromkeys(ways, 0.0)  # seconds of each way, over all chunks
         load1 = os.getloadavg()[0]
         for i, start in enumerate(range(0, n, chunk)):
             stop = min(n, start + chunk)
-
-            def bare(start: int = start, stop: int = stop) -> float:
-                return bare_loop(range(start, stop), dur, K)
-
-            def engine(stop: int = stop) -> float:
-                _CASE_TIME[0] = 0.0
-                _cold_plants()
-                t0 = time.perf_counter()
-                run_campaign(spec_for(stop, dur, "bench-paper"), work / "serial", workers=1,
-                             resume=True, quiet=True, report=False, batch_size=chunk)  # fmt: skip
-                return time.perf_counter() - t0
-
-            def dask(start: int = start, stop: int = stop) -> float:
-                t0 = time.perf_counter()
-                # one task per worker and chunk, as the plain processes get (a campaign run
-                # whole has batches of up to 250 and connects once)
-                half = -(-(stop - start) // 2)
-                run_campaign(spec_for(stop, dur), work / "dask", scheduler=address, resume=True,
-                             quiet=True, report=False, batch_size=half)  # fmt: skip
-                return time.perf_counter() - t0
-
-            def plain2(start: int = start, stop: int = stop) -> float:
-                mid = (start + stop) // 2
-                t0 = time.perf_counter()
-                list(pool.map(_bare_half, [range(start, mid), range(mid, stop)], [dur, dur]))
-                return time.perf_counter() - t0
-
             # each way at each position alike (the rotations and their reverses)
-            ways = [bare, engine, dask, plain2]
             rot = ways[i % 4 :] + ways[: i % 4]
             order = rot if (i // 4) % 2 == 0 else rot[::-1]
-            for pos, step in enumerate(order):
-                dt = step()
+            for pos, way in enumerate(order):
+                t0 = time.perf_counter()
+                way(start, stop)
+                dt = time.perf_counter() - t0
+                spent[way] += dt
                 if os.environ.get("BENCH_TRACE"):
                     per_run = dt / (stop - start) * 1e3
-                    print(f"    chunk {i} pos {pos} {step.__name__}: {per_run:.1f} ms/run")
-                if step is bare:
-                    t_bare += dt
-                elif step is engine:
-                    t_eng += dt
-                    case_time += _CASE_TIME[0]
-                elif step is dask:
-                    t_dask += dt
-                else:
-                    t_pool += dt
+                    print(f"    chunk {i} pos {pos} {way.__name__}: {per_run:.1f} ms/run")
             print(
-                f"  {stop}/{n}: bare {t_bare / stop * 1e3:.1f} ms/run, engine "
-                f"{t_eng / stop * 1e3:.1f} ms/run, LocalCluster(2) {t_dask / stop * 1e3:.1f} "
-                "ms/run",
+                f"  {stop}/{n}: bare {spent[bare] / stop * 1e3:.1f} ms/run, engine "
+                f"{spent[engine] / stop * 1e3:.1f} ms/run, LocalCluster(2) "
+                f"{spent[dask] / stop * 1e3:.1f} ms/run",
                 flush=True,
             )
-        ex.close()
-        pool.shutdown()
+        t_bare, t_eng, t_dask, t_pool = (spent[w] for w in ways)
         load2 = os.getloadavg()[0]
         a = read_results(work / "serial").drop(["message"])
         b = read_results(work / "dask").drop(["message"])
@@ -207,6 +196,10 @@ def main() -> None:
             if c not in ("run", "point", "draw", "seed", "status")
         ) and a.column("seed").equals(b.column("seed"))
     finally:
+        if ex is not None:
+            ex.close()
+        if pool is not None:
+            pool.shutdown()
         shutil.rmtree(work, ignore_errors=True)
 
     print(

@@ -55,7 +55,8 @@ NUMBA_MIN_VERSION = "0.60"
 #: fused multiply-add and reassociated sums only, 1.5x faster on the 20 s C1 case.  The
 #: flags that assume no NaN or inf (``nnan``, ``ninf``) are not set, so the divergence
 #: tests (``math.isfinite``) keep their meaning; compiled and plain-Python runs then
-#: agree to rounding (not bit for bit; tests/sim/test_loop.py checks 1e-12 relative).
+#: agree to rounding, not bit for bit (tests/sim/test_loop.py compares each signal to 1e-12
+#: of the terms whose rounding it carries).
 FAST_FP = {"contract", "reassoc"}  # a set: numba refuses a frozenset
 
 

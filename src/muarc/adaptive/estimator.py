@@ -382,11 +382,6 @@ def projection_ls_step(
     return _ls_update(theta, state, phi, uf, Ts, params, p)
 
 
-@njit
-def _proj_kernel(theta: np.ndarray, state: np.ndarray, params: np.ndarray, p: int) -> None:
-    _project(theta, state, params, p)
-
-
 def _f64(a: np.ndarray, ndim: int, name: str) -> np.ndarray:
     out = np.array(a, dtype=float, order="C", copy=True)
     if out.ndim != ndim:
@@ -419,7 +414,7 @@ def proj_box(
             f"{x.shape}, {g.shape}, {lo_.shape}, {hi_.shape}"
         )
     state = np.vstack([g, np.zeros((1, p)), x[None, :]])  # the layout of projection_ls_step
-    _proj_kernel(th, state, np.concatenate([np.zeros(3), lo_, hi_]), p)
+    _project(th, state, np.concatenate([np.zeros(3), lo_, hi_]), p)
     return state[p + 1].copy()
 
 

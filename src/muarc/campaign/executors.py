@@ -138,8 +138,8 @@ def _adaptive_malloc() -> Iterator[None]:
     Dask's nanny starts workers with ``MALLOC_TRIM_THRESHOLD_=65536``, which turns off
     glibc's adaptive mmap threshold: every array of a run (a 20 s case allocates about
     15 MB) is then a fresh mmap whose pages fault in again.  Measured on this project's
-    2-core machine: 92-101 ms a run in a worker instead of 55 ms, the gap between 1.0x
-    and 1.7x on 2 cores.  A default cluster started earlier in the same process leaves
+    2-core machine: a lone worker took 106 ms a run, 54 ms without the setting (62 ms in
+    the client's process).  A default cluster started earlier in the same process leaves
     Dask's value in ``os.environ`` (Dask's documented behaviour); that value is taken out
     for the spawn and put back.  Any other value in the environment is the user's: kept.
     """
