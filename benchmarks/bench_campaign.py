@@ -1,8 +1,8 @@
 """Benchmark: a campaign of 20 s C1 runs, serial against a local Dask cluster of 2 workers.
 
-In one process, chunk by chunk (``--chunk`` runs), three ways in a rotating order
-(each first, second and third in turn) so that a drift of the machine's speed, large
-on this shared 2-core VM, hits all three alike:
+In one session, chunk by chunk (``--chunk`` runs), five ways in a rotating order
+(each at every position in turn) so that a drift of the machine's speed, large on
+this shared 2-core VM, hits all alike:
 
 1. *bare loop*: draws the same parameters and calls ``run_paper_case`` +
    ``tracking_metrics`` itself (with the same pre-discretised K, as any loop would);
@@ -10,15 +10,21 @@ on this shared 2-core VM, hits all three alike:
    batches, Parquet writes, manifest; each chunk a ``--resume`` of the campaign, so
    its fixed costs count once per chunk).  Per-run overhead = engine time / bare time
    - 1 (goal <= 5 %); a second estimate times the case function inside the engine;
-3. *engine, LocalCluster(2)* (one thread per worker, started once by
-   :func:`muarc.campaign.executors.open_executor`, each chunk a ``--resume`` through
-   ``scheduler=`` its address): speed-up against the serial engine (goal >= 1.7x on
-   2 cores), on the chunks alone and with the cluster's start-up (spawn, imports,
-   the kernels loaded in each worker) added once.  Its results must equal the
-   serial ones bit for bit;
-4. *two plain processes* (``concurrent.futures.ProcessPoolExecutor(2)``, started
-   once), each running the bare loop on half of the chunk: the speed-up this machine
-   gives two processes of this work at all, the ceiling for any engine.
+3. *engine, LocalCluster(2)*: the cluster that ``--workers 2`` starts
+   (:func:`muarc.campaign.executors.open_executor`), each chunk a ``--resume``
+   through ``scheduler=`` its address: speed-up against the serial engine (goal
+   >= 1.7x on 2 cores), on the chunks alone and with the cluster's start-up (spawn,
+   imports, the kernels loaded in each worker) added once.  Its results must equal
+   the serial ones bit for bit.  The cluster lives in a helper process, as it would
+   beside a campaign's client: started in this process, its threads change this
+   process's heap so that the serial runs here fault in 2,800 pages a run instead
+   of 50 (measured), which would flatter the speed-up;
+4. and 5. *one and two plain processes* (``ProcessPoolExecutor``, started once, with
+   the workers' environment: malloc settings
+   :data:`~muarc.campaign.executors.WORKER_MALLOC`, one BLAS thread),
+   each running the bare loop on its share of the chunk: what the workers'
+   environment alone gives (4 against 1) and the speed-up this machine gives two processes of
+   this work at all (5 against 4), the ceiling for any engine.
 
 Run: ``python benchmarks/bench_campaign.py [--runs 2000] [--chunk 250] [--duration 20]``.
 """
@@ -39,7 +45,7 @@ import numpy as np
 
 import muarc.studies.chen2013.campaigns as camp
 from muarc.campaign import parse_spec, read_results, register_case, run_campaign
-from muarc.campaign.executors import open_executor
+from muarc.campaign.executors import WORKER_MALLOC, open_executor
 from muarc.campaign.spec import draw_seed
 from muarc.metrics import tracking_metrics
 from muarc.plant import twin as _twin
@@ -107,9 +113,42 @@ def bare_loop(runs: range, duration: float, K) -> float:
     return time.perf_counter() - t0
 
 
-def _bare_half(runs: range, duration: float) -> float:
+def _bare_part(runs: range, duration: float) -> float:
     """The bare loop in a pool process (the K is built there once)."""
     return bare_loop(runs, duration, camp._feedback("paper"))
+
+
+def _serve_cluster(conn) -> None:
+    """In a helper process: the cluster of ``--workers 2``, until told to stop."""
+    t0 = time.perf_counter()
+    ex = open_executor(2)
+    try:
+        conn.send((ex.cluster.scheduler_address, time.perf_counter() - t0))
+        conn.recv()
+    finally:
+        ex.close()
+
+
+#: the environment of the local cluster's workers: muarc's malloc settings and Dask's
+#: one thread per BLAS (two processes of 2 BLAS threads each on 2 cores spin: 1.0x)
+WORKER_ENV = {**WORKER_MALLOC, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+              "OPENBLAS_NUM_THREADS": "1"}  # fmt: skip
+
+
+def _pool(n: int, duration: float) -> ProcessPoolExecutor:
+    """``n`` spawned processes with the workers' environment (spawn inherits it)."""
+    saved = {k: os.environ.get(k) for k in WORKER_ENV}
+    os.environ.update(WORKER_ENV)
+    try:
+        pool = ProcessPoolExecutor(n, mp_context=get_context("spawn"))
+        list(pool.map(_bare_part, [range(2 * i, 2 * i + 2) for i in range(n)], [duration] * n))
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+    return pool
 
 
 def main() -> None:
@@ -121,21 +160,24 @@ def main() -> None:
     n, chunk, dur = args.runs, args.chunk, args.duration
     K = camp._feedback("paper")
     work = Path(tempfile.mkdtemp(prefix="muarc-bench-campaign-"))
-    ex = pool = None
+    helper = conn = None
+    pools: list[ProcessPoolExecutor] = []
     try:
         load0 = os.getloadavg()[0]
         bare_loop(range(2), dur, K)  # warm: kernel loaded, caches filled
         # warm the engine too (pyarrow and the report-free path imported once)
         run_campaign(spec_for(1, dur), work / "warm", workers=1, quiet=True, report=False)
-        t0 = time.perf_counter()
-        ex = open_executor(2)  # the cluster a campaign with --workers 2 starts
-        address = ex.cluster.scheduler_address
+        conn, child = get_context("spawn").Pipe()
+        helper = get_context("spawn").Process(target=_serve_cluster, args=(child,))
+        helper.start()
+        address, t_start = conn.recv()  # the helper's own imports are not counted
         # warm-up on the cluster (imports, kernels loaded from disk in each worker)
+        t0 = time.perf_counter()
         run_campaign(spec_for(2, dur), work / "warm-dask", scheduler=address, quiet=True,
                      report=False, batch_size=1)  # fmt: skip
-        t_start = time.perf_counter() - t0
-        pool = ProcessPoolExecutor(2, mp_context=get_context("spawn"))
-        list(pool.map(_bare_half, [range(0, 2), range(2, 4)], [dur, dur]))  # warm
+        t_start += time.perf_counter() - t0
+        pool1, pool2 = _pool(1, dur), _pool(2, dur)
+        pools = [pool1, pool2]
         case_time = 0.0
 
         def bare(start: int, stop: int) -> None:
@@ -156,18 +198,22 @@ def main() -> None:
             run_campaign(spec_for(stop, dur), work / "dask", scheduler=address, resume=True,
                          quiet=True, report=False, batch_size=half)  # fmt: skip
 
+        def plain1(start: int, stop: int) -> None:
+            pool1.submit(_bare_part, range(start, stop), dur).result()
+
         def plain2(start: int, stop: int) -> None:
             mid = (start + stop) // 2
-            list(pool.map(_bare_half, [range(start, mid), range(mid, stop)], [dur, dur]))
+            list(pool2.map(_bare_part, [range(start, mid), range(mid, stop)], [dur, dur]))
 
-        ways = [bare, engine, dask, plain2]
+        ways = [bare, engine, dask, plain1, plain2]
         spent = dict.fromkeys(ways, 0.0)  # seconds of each way, over all chunks
         load1 = os.getloadavg()[0]
+        m = len(ways)
         for i, start in enumerate(range(0, n, chunk)):
             stop = min(n, start + chunk)
             # each way at each position alike (the rotations and their reverses)
-            rot = ways[i % 4 :] + ways[: i % 4]
-            order = rot if (i // 4) % 2 == 0 else rot[::-1]
+            rot = ways[i % m :] + ways[: i % m]
+            order = rot if (i // m) % 2 == 0 else rot[::-1]
             for pos, way in enumerate(order):
                 t0 = time.perf_counter()
                 way(start, stop)
@@ -177,12 +223,12 @@ def main() -> None:
                     per_run = dt / (stop - start) * 1e3
                     print(f"    chunk {i} pos {pos} {way.__name__}: {per_run:.1f} ms/run")
             print(
-                f"  {stop}/{n}: bare {spent[bare] / stop * 1e3:.1f} ms/run, engine "
-                f"{spent[engine] / stop * 1e3:.1f} ms/run, LocalCluster(2) "
-                f"{spent[dask] / stop * 1e3:.1f} ms/run",
+                f"  {stop}/{n}: "
+                + ", ".join(f"{w.__name__} {spent[w] / stop * 1e3:.1f}" for w in ways)
+                + " ms/run",
                 flush=True,
             )
-        t_bare, t_eng, t_dask, t_pool = (spent[w] for w in ways)
+        t_bare, t_eng, t_dask, t_one, t_two = (spent[w] for w in ways)
         load2 = os.getloadavg()[0]
         a = read_results(work / "serial").drop(["message"])
         b = read_results(work / "dask").drop(["message"])
@@ -196,9 +242,11 @@ def main() -> None:
             if c not in ("run", "point", "draw", "seed", "status")
         ) and a.column("seed").equals(b.column("seed"))
     finally:
-        if ex is not None:
-            ex.close()
-        if pool is not None:
+        if conn is not None:
+            conn.send("stop")
+        if helper is not None:
+            helper.join(30)
+        for pool in pools:
             pool.shutdown()
         shutil.rmtree(work, ignore_errors=True)
 
@@ -212,10 +260,12 @@ def main() -> None:
         ("engine, serial (workers=1)", n / t_eng, t_eng),
         ("engine, LocalCluster(2), with start-up", n / t_dask_all, t_dask_all),
         ("engine, LocalCluster(2), chunks only", n / t_dask, t_dask),
-        ("bare loop in two plain processes", n / t_pool, t_pool),
+        ("bare loop, one plain process*", n / t_one, t_one),
+        ("bare loop, two plain processes*", n / t_two, t_two),
     ]
     for name, rate, t in rows:
         print(f"  {name:<42}{rate:>8.2f} runs/s {t:>9.1f} s")
+    print("  * with the workers' environment (WORKER_MALLOC, one BLAS thread)")
     print(
         f"  engine overhead per run vs bare loop: {100 * (t_eng / t_bare - 1):+.1f} % "
         f"(goal <= 5 %); outside the case function: {100 * (t_eng / case_time - 1):.1f} %"
@@ -225,8 +275,9 @@ def main() -> None:
         f"({t_start:.1f} s), {t_eng / t_dask:.2f}x chunks only (goal >= 1.7x)"
     )
     print(
-        f"  this machine's ceiling, two plain processes vs one: {t_bare / t_pool:.2f}x; "
-        f"LocalCluster(2) reaches {(t_eng / t_dask) / (t_bare / t_pool):.0%} of it (chunks only)"
+        f"  of which the workers' environment: {t_bare / t_one:.2f}x (one plain process "
+        f"vs the bare loop here); two plain processes vs one: {t_one / t_two:.2f}x, the "
+        f"ceiling; LocalCluster(2) reaches {t_two / t_dask:.0%} of two plain processes"
     )
     print(f"  results of the 2 workers equal the serial ones bit for bit: {same}")
 

@@ -98,28 +98,63 @@ def test_scheduler_file_connects_to_the_cluster(cluster, tmp_path, capsys):
     toml.write_text('case = "tests.campaign.toy:TOY"\nruns = 5\n[grid]\nomega = [1.0, 2.0]\n')
     assert main(["campaign", str(toml), "--out", str(tmp_path / "o"), "--scheduler", str(sched),
                  "--quiet"]) == 0  # fmt: skip
-    assert "(10 of 10 runs; 0 diverged, 0 failed; 10 computed now)" in capsys.readouterr().out
+    out, err = capsys.readouterr()
+    assert "(10 of 10 runs; 0 diverged, 0 failed; 10 computed now)" in out
+    # the fixture's cluster has Dask's default malloc setting: the user is told how to tune
+    assert "2 of 2 workers run glibc's default malloc settings" in err
+    assert "MALLOC_MMAP_THRESHOLD_=33554432 MALLOC_TRIM_THRESHOLD_=67108864" in err
     assert_every_run_once(read_results(tmp_path / "o"), 10)
+
+
+def _faults_of_a_run_sized_churn(n_iter: int = 8) -> float:
+    """Minor page faults of this thread per allocation and release of ~15 MB of arrays
+    (the size of a 20 s run's outputs)."""
+    import resource
+
+    def once():
+        arrs = [np.ones(100_001) for _ in range(18)]
+        return sum(float(a[0]) for a in arrs)
+
+    once()
+    once()
+    f0 = resource.getrusage(resource.RUSAGE_THREAD).ru_minflt
+    for _ in range(n_iter):
+        once()
+    return (resource.getrusage(resource.RUSAGE_THREAD).ru_minflt - f0) / n_iter
+
+
+_MALLOC_VARS = ("MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_ARENA_MAX")
 
 
 @pytest.mark.parametrize(
     ("exported", "in_worker"),
     [
-        ("65536", None),  # Dask's default, left by a cluster started before: taken out
-        ("1048576", "1048576"),  # the user's own value: kept
+        # Dask's default, left in os.environ by a cluster started before: replaced
+        ({"MALLOC_TRIM_THRESHOLD_": "65536"}, (str(32 << 20), str(64 << 20), None)),
+        # the user's own malloc tuning: kept, and muarc sets none of its own
+        ({"MALLOC_ARENA_MAX": "2"}, (None, None, "2")),
     ],
 )
-def test_local_workers_start_with_adaptive_malloc(monkeypatch, exported, in_worker):
-    """Dask's MALLOC_TRIM_THRESHOLD_ makes every run's arrays fault in again (about 1.8x
-    slower runs): the engine's local cluster spawns its workers without it."""
-    from muarc.campaign.executors import DaskExecutor, open_executor
+def test_local_workers_get_fixed_malloc_thresholds(monkeypatch, exported, in_worker):
+    """Dask's MALLOC_TRIM_THRESHOLD_ (and glibc's adaptive trim) make every run's arrays
+    fault in again (runs 1.4-1.8x slower): the local cluster spawns its workers with
+    fixed thresholds, unless the user tunes malloc."""
+    from muarc.campaign.executors import DaskExecutor, _malloc_note, open_executor
 
-    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", exported)
+    for k in _MALLOC_VARS:
+        monkeypatch.delenv(k, raising=False)
+    for k, v in exported.items():
+        monkeypatch.setenv(k, v)
     ex = open_executor(2)
     try:
         assert isinstance(ex, DaskExecutor)
-        seen = ex.client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
-        assert sorted(seen.values(), key=str) == [in_worker, in_worker]
+        seen = ex.client.run(lambda: tuple(os.environ.get(k) for k in _MALLOC_VARS))
+        assert list(seen.values()) == [in_worker, in_worker]
+        assert _malloc_note(ex.client) is None  # tuned: by muarc or by the user
+        if in_worker[0] is not None:  # glibc took the values: no faults run after run
+            faults = ex.client.submit(_faults_of_a_run_sized_churn, pure=False).result()
+            assert faults < 100, faults  # about 3,500 with Dask's setting
     finally:
         ex.close()
-    assert os.environ["MALLOC_TRIM_THRESHOLD_"] == exported  # this process: put back
+    for k in _MALLOC_VARS:  # this process: put back as it was
+        assert os.environ.get(k) == exported.get(k)

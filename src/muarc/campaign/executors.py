@@ -129,34 +129,101 @@ class DaskExecutor:
 
 
 _TRIM = "MALLOC_TRIM_THRESHOLD_"
+#: glibc malloc settings of the local cluster's workers (bytes): the ceilings that
+#: glibc's own adaptive heuristic can reach (mmap threshold 32 MiB, trim threshold
+#: twice that), fixed from the start
+WORKER_MALLOC = {"MALLOC_MMAP_THRESHOLD_": str(32 << 20), _TRIM: str(64 << 20)}
+#: any of these in the environment is the user's malloc tuning: then muarc sets none
+_MALLOC_TUNABLES = (*WORKER_MALLOC, "MALLOC_TOP_PAD_", "MALLOC_MMAP_MAX_", "MALLOC_ARENA_MAX")
 
 
 @contextmanager
-def _adaptive_malloc() -> Iterator[None]:
-    """Spawn the local workers with glibc's adaptive malloc (without Dask's trim setting).
+def _worker_malloc() -> Iterator[None]:
+    """Spawn the local workers with :data:`WORKER_MALLOC` (instead of Dask's trim setting).
 
-    Dask's nanny starts workers with ``MALLOC_TRIM_THRESHOLD_=65536``, which turns off
-    glibc's adaptive mmap threshold: every array of a run (a 20 s case allocates about
-    15 MB) is then a fresh mmap whose pages fault in again.  Measured on this project's
-    2-core machine: a lone worker took 106 ms a run, 54 ms without the setting (62 ms in
-    the client's process).  A default cluster started earlier in the same process leaves
-    Dask's value in ``os.environ`` (Dask's documented behaviour); that value is taken out
-    for the spawn and put back.  Any other value in the environment is the user's: kept.
+    A run allocates and frees a working set of about 15 MB (a 20 s case), and the
+    pages of memory that glibc hands back to the kernel fault in again on the next
+    run.  Two of glibc's rules made that happen on every run in a Dask worker:
+
+    * Dask's nanny sets ``MALLOC_TRIM_THRESHOLD_=65536``, which also fixes the mmap
+      threshold at 128 KiB: every array of a run is a fresh mmap (a lone worker took
+      106 ms a run, 54 ms without the setting);
+    * without it, glibc's adaptive trim threshold (twice the largest mmapped block
+      freed so far) stays below a run's working set, so the free top of the heap
+      goes back to the kernel after every run.  Tasks run in a thread of the
+      worker, whose arena does it with ``madvise(MADV_DONTNEED)``: strace showed one
+      15 MB ``MADV_DONTNEED`` a run, and the runs had 2,000-2,700 page faults and
+      took 80-88 ms of CPU against 52-60 ms in a plain process (one interleaved A/B
+      on this project's 2-core machine).
+
+    Fixed thresholds keep blocks below 32 MiB on the heap and up to 64 MiB free
+    at its top, so a worker reuses the same pages run after run (1 fault a run,
+    measured).  The cost is at most that much memory held per worker.  A Dask
+    value left in ``os.environ`` by a default cluster started earlier in the same
+    process is taken out for the spawn; every variable of this process's
+    environment is put back as it was afterwards.  If the user exported any of
+    glibc's malloc variables, muarc sets none and the workers inherit the user's.
     """
     import dask
 
-    key = f"distributed.nanny.pre-spawn-environ.{_TRIM}"
-    default = dask.config.get(key, None)
-    saved = os.environ.get(_TRIM)
-    dropped = default is not None and saved == str(default)
-    if dropped:
-        del os.environ[_TRIM]
+    prefix = "distributed.nanny.pre-spawn-environ."
+    dask_trim = dask.config.get(prefix + _TRIM, None)
+    saved = {k: os.environ.get(k) for k in _MALLOC_TUNABLES}
+    theirs = {
+        k
+        for k, v in saved.items()
+        if v is not None
+        and v != WORKER_MALLOC.get(k)  # ours, left by a restarted worker's spawn
+        and not (k == _TRIM and dask_trim is not None and v == str(dask_trim))
+    }
+    for k in set(saved) - theirs:
+        os.environ.pop(k, None)  # not the user's; Dask lets os.environ override its config
+    values = dict.fromkeys(WORKER_MALLOC) if theirs else WORKER_MALLOC
     try:
-        with dask.config.set({key: None}):
+        with dask.config.set({prefix + k: v for k, v in values.items()}):
             yield
     finally:
-        if dropped:
-            os.environ[_TRIM] = saved  # type: ignore[assignment]
+        for k, v in saved.items():  # the spawn wrote the values into os.environ
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _malloc_settings() -> tuple[str, dict[str, str]]:
+    """This process's C library and the malloc variables of its environment."""
+    import platform
+
+    return platform.libc_ver()[0], {k: os.environ[k] for k in _MALLOC_TUNABLES if k in os.environ}
+
+
+def _malloc_note(client: Any) -> str | None:
+    """A note when the workers of a cluster muarc did not start run glibc's untuned malloc.
+
+    Runs on such workers fault their arrays in again (1.4-1.8x slower in this
+    project's measurements, see :func:`_worker_malloc`); a worker with any malloc
+    variable set is taken as tuned by its owner.
+    """
+    try:
+        seen = client.run(_malloc_settings, wait=True, on_error="return")
+    except Exception:  # an old or restricted cluster: no note rather than no campaign
+        return None
+    untuned = [
+        addr
+        for addr, got in seen.items()
+        if isinstance(got, tuple)
+        and got[0] == "glibc"
+        and got[1] in ({}, {_TRIM: "65536"})  # untuned, or only Dask's default
+    ]
+    if not untuned:
+        return None
+    env = " ".join(f"{k}={v}" for k, v in WORKER_MALLOC.items())
+    return (
+        f"muarc campaign: note: {len(untuned)} of {len(seen)} workers run glibc's default "
+        f"malloc settings (or Dask's MALLOC_TRIM_THRESHOLD_=65536), with which every run's "
+        f"arrays fault in again (runs measured 1.4-1.8x slower); start the workers with "
+        f"{env} in their environment, as muarc's local cluster does"
+    )
 
 
 def _import_distributed():
@@ -259,6 +326,9 @@ def open_executor(
             raise SchedulerError(
                 f"the Dask scheduler {scheduler} has no workers (waited {connect_timeout:g} s)"
             ) from None
+        note = _malloc_note(client)
+        if note:
+            print(note, file=stream)
         return DaskExecutor(client, None, retries, f"on the Dask scheduler {scheduler}")
     n = default_workers() if workers is None else workers
     if n == 1:
@@ -271,7 +341,7 @@ def open_executor(
         )
         return SerialExecutor("dask.distributed not installed")
     try:
-        with _adaptive_malloc():
+        with _worker_malloc():
             cluster = distributed.LocalCluster(
                 n_workers=n,
                 threads_per_worker=1,
