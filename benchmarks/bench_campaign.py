@@ -2,7 +2,10 @@
 
 In one session, chunk by chunk (``--chunk`` runs), five ways in a rotating order
 (each at every position in turn) so that a drift of the machine's speed, large on
-this shared 2-core VM, hits all alike:
+this shared 2-core VM, hits all alike.  Ways 1 and 2 run in one fresh process of
+this environment with :func:`~muarc.campaign.executors.tune_malloc`, as ``muarc campaign
+--workers 1`` runs (the Dask client of way 3, made and closed here once a chunk,
+would change this process's heap):
 
 1. *bare loop*: draws the same parameters and calls ``run_paper_case`` +
    ``tracking_metrics`` itself (with the same pre-discretised K, as any loop would);
@@ -45,7 +48,7 @@ import numpy as np
 
 import muarc.studies.chen2013.campaigns as camp
 from muarc.campaign import parse_spec, read_results, register_case, run_campaign
-from muarc.campaign.executors import WORKER_MALLOC, open_executor
+from muarc.campaign.executors import WORKER_MALLOC, open_executor, tune_malloc
 from muarc.campaign.spec import draw_seed
 from muarc.metrics import tracking_metrics
 from muarc.plant import twin as _twin
@@ -118,6 +121,19 @@ def _bare_part(runs: range, duration: float) -> float:
     return bare_loop(runs, duration, camp._feedback("paper"))
 
 
+def _serial_way(engine: bool, stop: int, start: int, dur: float, chunk: int, out: Path):
+    """In the serial process: the bare loop or the serial engine; (wall s, case s)."""
+    if not engine:
+        t = bare_loop(range(start, stop), dur, camp._feedback("paper"))
+        return t, t
+    _CASE_TIME[0] = 0.0
+    _cold_plants()
+    t0 = time.perf_counter()
+    run_campaign(spec_for(stop, dur, "bench-paper"), out, workers=1, resume=True, quiet=True,
+                 report=False, batch_size=chunk)  # fmt: skip
+    return time.perf_counter() - t0, _CASE_TIME[0]
+
+
 def _serve_cluster(conn) -> None:
     """In a helper process: the cluster of ``--workers 2``, until told to stop."""
     t0 = time.perf_counter()
@@ -158,15 +174,19 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=20.0)
     args = ap.parse_args()
     n, chunk, dur = args.runs, args.chunk, args.duration
-    K = camp._feedback("paper")
     work = Path(tempfile.mkdtemp(prefix="muarc-bench-campaign-"))
     helper = conn = None
     pools: list[ProcessPoolExecutor] = []
     try:
         load0 = os.getloadavg()[0]
-        bare_loop(range(2), dur, K)  # warm: kernel loaded, caches filled
-        # warm the engine too (pyarrow and the report-free path imported once)
-        run_campaign(spec_for(1, dur), work / "warm", workers=1, quiet=True, report=False)
+        # the serial ways run in a fresh process of this environment, as `muarc campaign
+        # --workers 1` would: Dask clients made and closed in this process (one a chunk)
+        # would change its heap too
+        serial = ProcessPoolExecutor(1, mp_context=get_context("spawn"), initializer=tune_malloc)
+        pools.append(serial)
+        # warm: kernel loaded, caches filled; pyarrow and the report-free path imported
+        serial.submit(_serial_way, False, 2, 0, dur, chunk, work / "warm").result()
+        serial.submit(_serial_way, True, 1, 0, dur, chunk, work / "warm").result()
         conn, child = get_context("spawn").Pipe()
         helper = get_context("spawn").Process(target=_serve_cluster, args=(child,))
         helper.start()
@@ -177,19 +197,16 @@ def main() -> None:
                      report=False, batch_size=1)  # fmt: skip
         t_start += time.perf_counter() - t0
         pool1, pool2 = _pool(1, dur), _pool(2, dur)
-        pools = [pool1, pool2]
+        pools += [pool1, pool2]
         case_time = 0.0
 
         def bare(start: int, stop: int) -> None:
-            bare_loop(range(start, stop), dur, K)
+            serial.submit(_serial_way, False, stop, start, dur, chunk, work / "bare").result()
 
         def engine(start: int, stop: int) -> None:
             nonlocal case_time
-            _CASE_TIME[0] = 0.0
-            _cold_plants()
-            run_campaign(spec_for(stop, dur, "bench-paper"), work / "serial", workers=1,
-                         resume=True, quiet=True, report=False, batch_size=chunk)  # fmt: skip
-            case_time += _CASE_TIME[0]
+            job = serial.submit(_serial_way, True, stop, start, dur, chunk, work / "serial")
+            case_time += job.result()[1]
 
         def dask(start: int, stop: int) -> None:
             # one task per worker and chunk, as the plain processes get (a campaign run

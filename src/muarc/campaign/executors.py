@@ -32,7 +32,7 @@ import numpy as np
 
 from muarc.campaign.errors import CampaignError, SchedulerError
 
-__all__ = ["DaskExecutor", "SerialExecutor", "default_workers", "open_executor"]
+__all__ = ["DaskExecutor", "SerialExecutor", "default_workers", "open_executor", "tune_malloc"]
 
 _ADDRESS = re.compile(r"^(tcp|tls|ucx|ws|wss|inproc)://\S+$")
 
@@ -137,6 +137,68 @@ WORKER_MALLOC = {"MALLOC_MMAP_THRESHOLD_": str(32 << 20), _TRIM: str(64 << 20)}
 _MALLOC_TUNABLES = (*WORKER_MALLOC, "MALLOC_TOP_PAD_", "MALLOC_MMAP_MAX_", "MALLOC_ARENA_MAX")
 
 
+def _users_malloc() -> set[str]:
+    """The glibc malloc variables of this environment that the user set.
+
+    Not the user's: muarc's own values (a restarted worker's spawn writes them into
+    ``os.environ``) and Dask's ``MALLOC_TRIM_THRESHOLD_`` default (its nanny writes
+    it there when a default cluster starts).
+    """
+    try:
+        import dask
+
+        dask_trim = dask.config.get(f"distributed.nanny.pre-spawn-environ.{_TRIM}", None)
+    except ImportError:
+        dask_trim = None
+    return {
+        k
+        for k in _MALLOC_TUNABLES
+        if (v := os.environ.get(k)) is not None
+        and v != WORKER_MALLOC.get(k)
+        and not (k == _TRIM and dask_trim is not None and v == str(dask_trim))
+    }
+
+
+def tune_malloc() -> bool:
+    """Fix this process's glibc malloc thresholds at :data:`WORKER_MALLOC`, as the workers'.
+
+    For a process that runs many simulations one after the other (a serial
+    campaign): with glibc's adaptive thresholds each run's arrays can fault in
+    again after every run.  Measured in a fresh process, 20 s runs of a serial
+    campaign: 2,800-3,300 page faults and 73-82 ms of CPU a run, against 55 ms for
+    the same runs in a plain loop; after this call 0-3 faults a run, and the
+    campaign's runs as fast as the plain loop's.
+    The call changes the whole process (``mallopt``, irreversibly; at most
+    64 MiB more memory held): ``muarc campaign`` and ``muarc montecarlo`` make
+    it, the library does not.  Nothing is changed when the C library is not
+    glibc or the user exported a ``MALLOC_*`` variable.
+
+    Returns
+    -------
+    bool
+        Whether the thresholds were set.
+
+    Examples
+    --------
+    >>> from muarc.campaign.executors import WORKER_MALLOC, tune_malloc
+    >>> WORKER_MALLOC  # bytes
+    {'MALLOC_MMAP_THRESHOLD_': '33554432', 'MALLOC_TRIM_THRESHOLD_': '67108864'}
+    >>> tune_malloc()  # doctest: +SKIP
+    True
+    """
+    import ctypes
+    import platform
+
+    if platform.libc_ver()[0] != "glibc" or _users_malloc():
+        return False
+    libc = ctypes.CDLL(None)  # the C library this process runs on
+    m_trim_threshold, m_mmap_threshold = -1, -3  # glibc's <malloc.h>
+    return bool(
+        libc.mallopt(m_mmap_threshold, int(WORKER_MALLOC["MALLOC_MMAP_THRESHOLD_"]))
+        and libc.mallopt(m_trim_threshold, int(WORKER_MALLOC[_TRIM]))
+    )
+
+
 @contextmanager
 def _worker_malloc() -> Iterator[None]:
     """Spawn the local workers with :data:`WORKER_MALLOC` (instead of Dask's trim setting).
@@ -167,15 +229,8 @@ def _worker_malloc() -> Iterator[None]:
     import dask
 
     prefix = "distributed.nanny.pre-spawn-environ."
-    dask_trim = dask.config.get(prefix + _TRIM, None)
     saved = {k: os.environ.get(k) for k in _MALLOC_TUNABLES}
-    theirs = {
-        k
-        for k, v in saved.items()
-        if v is not None
-        and v != WORKER_MALLOC.get(k)  # ours, left by a restarted worker's spawn
-        and not (k == _TRIM and dask_trim is not None and v == str(dask_trim))
-    }
+    theirs = _users_malloc()
     for k in set(saved) - theirs:
         os.environ.pop(k, None)  # not the user's; Dask lets os.environ override its config
     values = dict.fromkeys(WORKER_MALLOC) if theirs else WORKER_MALLOC

@@ -74,8 +74,10 @@ def run(args: argparse.Namespace) -> int:
         raise MuarcInputError("give a CAMPAIGN (a TOML file or a shipped name) or --list")
     if args.out is None:
         raise MuarcInputError("--out DIR is required (the folder of results and report)")
+    from muarc.campaign.executors import tune_malloc
     from muarc.campaign.runner import run_campaign
 
+    tune_malloc()  # the serial runs of this process, as the workers' (see its docstring)
     spec = resolve_campaign(args.campaign)
     if args.runs is not None:
         spec = spec.with_runs(args.runs)

@@ -49,8 +49,11 @@ def montecarlo_spec(args: argparse.Namespace):
 def _run_campaign(args: argparse.Namespace, spec):
     import tempfile
 
+    from muarc.campaign.executors import tune_malloc
     from muarc.campaign.report import columns
     from muarc.campaign.runner import run_campaign
+
+    tune_malloc()  # the serial runs of this process, as the workers' (see its docstring)
 
     def go(out):
         res = run_campaign(
