@@ -272,6 +272,14 @@ def run_campaign(
     KeyboardInterrupt
         Passed on after the completed batches are safe and the manifest says so.
 
+    Notes
+    -----
+    Serial runs (``workers=1``) run in this process with its malloc settings.  On
+    glibc, call :func:`muarc.campaign.executors.tune_malloc` first for long serial
+    campaigns (``muarc campaign`` does): with glibc's adaptive thresholds, a 20 s run
+    can fault its ~15 MB of arrays in again every time (measured 73-82 ms a run
+    against 55 ms).
+
 
     Examples
     --------
