@@ -43,6 +43,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 
@@ -121,10 +122,10 @@ def _bare_part(runs: range, duration: float) -> float:
     return bare_loop(runs, duration, camp._feedback("paper"))
 
 
-def _serial_way(engine: bool, stop: int, start: int, dur: float, chunk: int, out: Path):
+def _serial_way(engine: bool, start: int, stop: int, dur: float, chunk: int, out: Path):
     """In the serial process: the bare loop or the serial engine; (wall s, case s)."""
     if not engine:
-        t = bare_loop(range(start, stop), dur, camp._feedback("paper"))
+        t = _bare_part(range(start, stop), dur)
         return t, t
     _CASE_TIME[0] = 0.0
     _cold_plants()
@@ -153,17 +154,9 @@ WORKER_ENV = {**WORKER_MALLOC, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
 
 def _pool(n: int, duration: float) -> ProcessPoolExecutor:
     """``n`` spawned processes with the workers' environment (spawn inherits it)."""
-    saved = {k: os.environ.get(k) for k in WORKER_ENV}
-    os.environ.update(WORKER_ENV)
-    try:
+    with mock.patch.dict(os.environ, WORKER_ENV):  # put back as it was afterwards
         pool = ProcessPoolExecutor(n, mp_context=get_context("spawn"))
         list(pool.map(_bare_part, [range(2 * i, 2 * i + 2) for i in range(n)], [duration] * n))
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
     return pool
 
 
@@ -185,8 +178,8 @@ def main() -> None:
         serial = ProcessPoolExecutor(1, mp_context=get_context("spawn"), initializer=tune_malloc)
         pools.append(serial)
         # warm: kernel loaded, caches filled; pyarrow and the report-free path imported
-        serial.submit(_serial_way, False, 2, 0, dur, chunk, work / "warm").result()
-        serial.submit(_serial_way, True, 1, 0, dur, chunk, work / "warm").result()
+        serial.submit(_serial_way, False, 0, 2, dur, chunk, work / "warm").result()
+        serial.submit(_serial_way, True, 0, 1, dur, chunk, work / "warm").result()
         conn, child = get_context("spawn").Pipe()
         helper = get_context("spawn").Process(target=_serve_cluster, args=(child,))
         helper.start()
@@ -201,11 +194,11 @@ def main() -> None:
         case_time = 0.0
 
         def bare(start: int, stop: int) -> None:
-            serial.submit(_serial_way, False, stop, start, dur, chunk, work / "bare").result()
+            serial.submit(_serial_way, False, start, stop, dur, chunk, work / "bare").result()
 
         def engine(start: int, stop: int) -> None:
             nonlocal case_time
-            job = serial.submit(_serial_way, True, stop, start, dur, chunk, work / "serial")
+            job = serial.submit(_serial_way, True, start, stop, dur, chunk, work / "serial")
             case_time += job.result()[1]
 
         def dask(start: int, stop: int) -> None:

@@ -24,3 +24,20 @@ def assert_same_results(a, b):
 def assert_every_run_once(table, n_runs):
     runs = np.sort(table.column("run").to_numpy())
     np.testing.assert_array_equal(runs, np.arange(n_runs))
+
+
+def churn_faults(n_iter: int = 8) -> float:
+    """Minor page faults of the calling thread per allocation and release of ~15 MB of
+    arrays (the size of a 20 s run's outputs), after two warm-up rounds."""
+    import resource
+
+    def once():
+        arrs = [np.ones(100_001) for _ in range(18)]
+        return sum(float(a[0]) for a in arrs)
+
+    once()
+    once()
+    f0 = resource.getrusage(resource.RUSAGE_THREAD).ru_minflt
+    for _ in range(n_iter):
+        once()
+    return (resource.getrusage(resource.RUSAGE_THREAD).ru_minflt - f0) / n_iter

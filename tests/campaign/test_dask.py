@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from muarc.campaign import read_results, run_campaign
-from tests.campaign.helpers import assert_every_run_once, assert_same_results
+from tests.campaign.helpers import assert_every_run_once, assert_same_results, churn_faults
 
 pytest.importorskip("distributed")
 
@@ -106,23 +106,6 @@ def test_scheduler_file_connects_to_the_cluster(cluster, tmp_path, capsys):
     assert_every_run_once(read_results(tmp_path / "o"), 10)
 
 
-def _faults_of_a_run_sized_churn(n_iter: int = 8) -> float:
-    """Minor page faults of this thread per allocation and release of ~15 MB of arrays
-    (the size of a 20 s run's outputs)."""
-    import resource
-
-    def once():
-        arrs = [np.ones(100_001) for _ in range(18)]
-        return sum(float(a[0]) for a in arrs)
-
-    once()
-    once()
-    f0 = resource.getrusage(resource.RUSAGE_THREAD).ru_minflt
-    for _ in range(n_iter):
-        once()
-    return (resource.getrusage(resource.RUSAGE_THREAD).ru_minflt - f0) / n_iter
-
-
 _MALLOC_VARS = ("MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_ARENA_MAX")
 
 
@@ -152,7 +135,7 @@ def test_local_workers_get_fixed_malloc_thresholds(monkeypatch, exported, in_wor
         assert list(seen.values()) == [in_worker, in_worker]
         assert _malloc_note(ex.client) is None  # tuned: by muarc or by the user
         if in_worker[0] is not None:  # glibc took the values: no faults run after run
-            faults = ex.client.submit(_faults_of_a_run_sized_churn, pure=False).result()
+            faults = ex.client.submit(churn_faults, pure=False).result()
             assert faults < 100, faults  # about 3,500 with Dask's setting
     finally:
         ex.close()

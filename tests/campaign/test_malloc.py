@@ -6,34 +6,28 @@ import os
 import platform
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 pytestmark = pytest.mark.skipif(platform.libc_ver()[0] != "glibc", reason="glibc's mallopt")
 
-# allocate and free ~15 MB of arrays (a 20 s run's outputs) in the main thread, and
-# print the minor page faults of the last 8 rounds per round
+# in a fresh process: tune_malloc, then the page faults of a run-sized churn
 _CHURN = """
-import resource, sys
-import numpy as np
 from muarc.campaign.executors import tune_malloc
 print(tune_malloc())
-def once():
-    arrs = [np.ones(100_001) for _ in range(18)]
-    return sum(float(a[0]) for a in arrs)
-once(); once()
-f0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-for _ in range(8):
-    once()
-print((resource.getrusage(resource.RUSAGE_SELF).ru_minflt - f0) / 8)
+from tests.campaign.helpers import churn_faults
+print(churn_faults())
 """
+_ROOT = Path(__file__).resolve().parents[2]  # where ``tests`` imports from
 
 
 def _churn(env: dict[str, str]) -> tuple[str, float]:
     base = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
-    out = subprocess.run([sys.executable, "-c", _CHURN], env={**base, **env}, check=True,
-                         capture_output=True, text=True, timeout=120).stdout.split()  # fmt: skip
-    return out[0], float(out[1])
+    run = subprocess.run([sys.executable, "-c", _CHURN], env={**base, **env}, cwd=_ROOT,
+                         check=True, capture_output=True, text=True, timeout=120)  # fmt: skip
+    did, faults = run.stdout.split()
+    return did, float(faults)
 
 
 def test_tuned_process_reuses_its_pages():

@@ -69,10 +69,11 @@ def test_numba_kernel_equals_python_kernel(make):
 
     The compiled loop fuses multiply-adds and reorders sums (muarc._jit.FAST_FP), so the
     two agree to rounding, not bit for bit.  Each signal is compared relative to the size
-    of the terms whose rounding it carries, which cannot vanish: its own peak for y,
-    theta_hat and u_ff; for u and u_fb, D_k max|y| (the error is the small difference of
-    y and yd times the controller's direct gain); for eps, max|theta| max|y| / tau_f^2
-    (eps cancels phi_f' theta, whose s^2 Hf y entry is of that size).
+    of the terms whose rounding it carries, which cannot vanish: its own peak for y; for
+    theta_hat and u_ff, integrals over the N samples, their peak times sqrt(N); for u and
+    u_fb, D_k max|y| (the error is the small difference of y and yd times the
+    controller's direct gain); for eps, max|theta| max|y| / tau_f^2 (eps cancels
+    phi_f' theta, whose s^2 Hf y entry is of that size).
     """
     tr = HIGH
     dur = 0.8

@@ -306,6 +306,10 @@ def _filters(tau_f: float, Ts: float) -> np.ndarray:
     return _memo("filt", (tau_f, Ts), build)  # type: ignore[return-value]
 
 
+#: arguments of closed_loop before ``step`` (ip ... est_params); closed_loop_ls has none
+_BEFORE_STEP = 20
+
+
 def _numba_loop(static_ls: bool = False) -> Callable:
     """The compiled loop (explicit signature; compiled or loaded from the disk cache once).
 
@@ -323,6 +327,7 @@ def _numba_loop(static_ls: bool = False) -> Callable:
         w1, w2, i1 = nt.float64[::1], nt.float64[:, ::1], nt.int64[::1]
         head = (nt.Array(nt.int64, 1, "C", readonly=True), r1, r1, r1, r2, r1, r2, r2, r2, r2,
                 r1, r2, r2, r1, r1, r1, r2, r1, r2, r1)  # fmt: skip
+        assert len(head) == _BEFORE_STEP
         tail = (r1, w2, w2, i1)
         opts = {"cache": True, "error_model": "numpy", "nogil": True, "fastmath": _jit.FAST_FP}
         if static_ls:
@@ -416,7 +421,7 @@ def _bind(loop: Callable, step: Callable) -> Callable:
     """The generic loop with its estimator step filled in (called as closed_loop_ls is)."""
 
     def run(*a: object) -> int:
-        return loop(*a[:20], step, *a[20:])
+        return loop(*a[:_BEFORE_STEP], step, *a[_BEFORE_STEP:])
 
     return run
 
