@@ -58,7 +58,7 @@ def test_cover_contains_every_sample(as_frd):
             [ct.ss(-np.eye(2), np.eye(2), np.eye(2), 0 * np.eye(2))],
             P,
             UncertainDimensionError,
-            "samples.0.: expected a SISO response, found 2x2",
+            "samples.0.: expected a 1x1 response .the nominal's size., found 2x2",
         ),
     ],
 )
