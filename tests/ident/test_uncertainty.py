@@ -98,6 +98,7 @@ def test_property_weight_always_covers(seed, order):
         (lambda: fit_uncertainty_weight(np.ones(3), np.ones(3), order=1.5), "order must be"),
         (lambda: fit_uncertainty_weight(np.ones(3), np.ones(3), n_bins=0), "n_bins"),
         (lambda: fit_uncertainty_weight(np.ones(3), np.ones(3), penalty=0.0), "penalty"),
+        (lambda: fit_uncertainty_weight(np.ones(3), np.ones(3), hold_below=0.5), "hold_below"),
     ],
 )
 def test_bad_arguments_name_the_argument(call, match):
@@ -107,6 +108,21 @@ def test_bad_arguments_name_the_argument(call, match):
     with pytest.raises(FitError, match=match) as info:
         call()
     assert isinstance(info.value, MuarcError) and isinstance(info.value, ValueError)
+
+
+@pytest.mark.parametrize(("order", "rises_unheld"), [(2, True), (3, True), (4, False)])
+def test_weight_is_held_below_the_lowest_line(order, rises_unheld):
+    # a noisy bound, flat over the low lines, rising above 2 kHz: fitted on the grid
+    # alone, orders 2 and 3 rise 20-30x towards 0 rad/s where no line was measured
+    rng = np.random.default_rng(0)
+    w = np.geomspace(12.0, 1.1e4, 300)
+    b = 0.1 * np.sqrt(1 + (w / 2000) ** 2) * (1 + 0.15 * rng.standard_normal(w.size) ** 2)
+    held = fit_uncertainty_weight(w, b, order=order)
+    low = float(np.max(b[w < 2 * w[0]]))
+    assert abs(held.tf(0j)) <= 1.5 * low
+    assert np.all(np.abs(_resp(held.tf, w)) >= b * (1 - 1e-9))
+    grid_only = fit_uncertainty_weight(w, b, order=order, hold_below=1.0)
+    assert (abs(grid_only.tf(0j)) > 3 * low) == rises_unheld
 
 
 def test_zero_nominal_is_fine_for_the_additive_bound():

@@ -250,8 +250,14 @@ def fit_uncertainty_weight(
     n_bins: int = 120,
     penalty: float = 30.0,
     order_tol_db: float = 1.0,
+    hold_below: float = 1e3,
 ) -> UncertaintyWeight:
     """Fit a stable, minimum-phase weight with ``|W(j omega)| >= bound`` on the grid.
+
+    Below the lowest line nothing is measured: the fit is asked to stay at the
+    lowest bin's bound over ``hold_below`` times below the grid, so the weight
+    does not rise where no line was taken (a weight that rises towards 0 Hz makes
+    every loop with integral action, |T(0)| = 1, fail robust stability there).
 
     Parameters
     ----------
@@ -269,6 +275,9 @@ def fit_uncertainty_weight(
         Weight of bound violations during the fit (before the final lift).
     order_tol_db : float
         Tolerance of the order choice (dB of mean excess).
+    hold_below : float
+        Ratio (≥ 1) of the lowest line to the lowest frequency down to which the fit
+        holds the bound flat; 1 fits the grid alone.
 
     Returns
     -------
@@ -298,7 +307,14 @@ def fit_uncertainty_weight(
     n_bins = check_int("n_bins", n_bins, 1, FitError)
     penalty = check_real("penalty", penalty, FitError, lo=0.0)
     order_tol_db = check_real("order_tol_db", order_tol_db, FitError, lo=0.0, lo_open=False)
+    hold_below = check_real("hold_below", hold_below, FitError, lo=1.0, lo_open=False)
     wb, bb = _envelope(omega, bound, n_bins)
+    if hold_below > 1.0:
+        # pseudo-bins, half a decade apart, at the lowest bin's bound: they shape the
+        # fit only (the cover and its lift are judged on the measured grid)
+        k = int(np.ceil(2 * np.log10(hold_below)))
+        w_low = wb[0] / np.geomspace(hold_below, 1.0, k + 1)[:-1]
+        wb, bb = np.concatenate([w_low, wb]), np.concatenate([np.full(k, bb[0]), bb])
     logb = np.log(bb)
     results = []
     for n in orders:
