@@ -452,7 +452,29 @@ def parse_spec(data: Mapping[str, Any], *, name: str = "", source: str = "<dict>
     if case is None:
         problems.append(_unknown_case(case_name))
         raise CampaignSpecError(problems, source)
+    settings, grid, random = _parameters(case, data, problems)
+    report = _report(case, data.get("report"), grid, problems)
+    if not problems and case.check is not None:
+        problems += _grid_problems(case, settings, grid)
+    if problems:
+        raise CampaignSpecError(problems, source)
+    return CampaignSpec(
+        name=cname,
+        case=case_name,
+        runs=int(runs),
+        seed=int(seed),
+        settings=tuple(settings.items()),
+        grid=tuple(grid.items()),
+        random=tuple(random.items()),
+        report=report,
+        description=desc,
+        batch_size=batch,
+        source=source,
+    )
 
+
+def _parameters(case, data: Mapping[str, Any], problems: list[str]) -> tuple[dict, dict, dict]:
+    """The case's settings, grid values and distributions from the three tables of ``data``."""
     tables = {}
     for key in ("settings", "grid", "random"):
         t = data.get(key, {})
@@ -484,35 +506,23 @@ def parse_spec(data: Mapping[str, Any], *, name: str = "", source: str = "<dict>
         d = _distribution(case, k, raw, problems)
         if d is not None:
             random[k] = d
-    report = _report(case, data.get("report"), grid, problems)
-    if not problems and case.check is not None:
-        names = list(grid)
-        bad: list[str] = []
-        for combo in itertools.product(*grid.values()):
-            point = dict(zip(names, combo, strict=True))
-            for p in case.check({**settings, **point}):
-                where = ", ".join(
-                    f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in point.items()
-                )
-                bad.append(f"{where}: {p}" if where else p)
-        if len(bad) > _MAX_LISTED:
-            bad = [*bad[:_MAX_LISTED], f"... and {len(bad) - _MAX_LISTED} more grid points"]
-        problems += bad
-    if problems:
-        raise CampaignSpecError(problems, source)
-    return CampaignSpec(
-        name=cname,
-        case=case_name,
-        runs=int(runs),
-        seed=int(seed),
-        settings=tuple(settings.items()),
-        grid=tuple(grid.items()),
-        random=tuple(random.items()),
-        report=report,
-        description=desc,
-        batch_size=batch,
-        source=source,
-    )
+    return settings, grid, random
+
+
+def _grid_problems(case, settings: dict, grid: dict) -> list[str]:
+    """The case's own check at every grid point (the first few listed)."""
+    names = list(grid)
+    bad: list[str] = []
+    for combo in itertools.product(*grid.values()):
+        point = dict(zip(names, combo, strict=True))
+        for p in case.check({**settings, **point}):
+            where = ", ".join(
+                f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in point.items()
+            )
+            bad.append(f"{where}: {p}" if where else p)
+    if len(bad) > _MAX_LISTED:
+        bad = [*bad[:_MAX_LISTED], f"... and {len(bad) - _MAX_LISTED} more grid points"]
+    return bad
 
 
 def load_spec(source: str | Path | Mapping[str, Any]) -> CampaignSpec:

@@ -5,10 +5,19 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 
 from muarc.errors import MuarcError, MuarcInputError
 
-__all__ = ["Say", "add_output_flags", "float_pair", "input_limit", "int_pair", "sample_rate"]
+__all__ = [
+    "Say",
+    "add_output_flags",
+    "float_pair",
+    "input_limit",
+    "int_pair",
+    "integer_at_least",
+    "sample_rate",
+]
 
 
 class Say:
@@ -52,6 +61,31 @@ def float_pair(text: str) -> tuple[float, float]:
 def int_pair(text: str) -> tuple[int, int]:
     """``"7,8"`` -> ``(7, 8)`` (argparse type)."""
     return _pair(text, int, "integers")
+
+
+def integer_at_least(minimum: int) -> Callable[[str], int]:
+    """The argparse type of an integer >= ``minimum`` (a count: 0, a number of workers: 1).
+
+    Examples
+    --------
+    >>> integer_at_least(1)("4")
+    4
+    >>> integer_at_least(0)("-1")
+    Traceback (most recent call last):
+    ...
+    argparse.ArgumentTypeError: expected an integer >= 0, got '-1'
+    """
+
+    def integer(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            v = None
+        if v is None or v < minimum:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}")
+        return v
+
+    return integer
 
 
 def positive(text: str) -> float:

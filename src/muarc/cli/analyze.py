@@ -233,13 +233,12 @@ def _figures(out, a, plants, K, Kd, weights, info) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from muarc.cli.design import loop_lines
     from muarc.design import analyze_controller
     from muarc.design.analysis import loop_plants
     from muarc.design.controller_file import read_design_record, read_loop_facts
     from muarc.design.margins import w_plane_hz
     from muarc.io import ModelFileError, load_model
-    from muarc.outputs import check_output_dir, output_folder
+    from muarc.outputs import check_output_dir
 
     say = Say("analyze", args.quiet)
     wfile = None if args.weights in (None, "paper") else args.weights
@@ -282,8 +281,6 @@ def run(args: argparse.Namespace) -> int:
         K_discrete=Kd,
         G_sampled=plants.sampled,
     )
-    m = a.margins
-    stable = bool(a.stable and m.applicable)
     info = {
         "fs": fs,
         "plants": plants.description,
@@ -296,6 +293,17 @@ def run(args: argparse.Namespace) -> int:
     info["to_hz"] = (
         (lambda w: w_plane_hz(w, 1.0 / fs)) if plants.w_plane else (lambda w: w / (2 * math.pi))
     )
+    _write_outputs(args, plan, a, src, facts, plants, info, (K, Kd, weights))
+    n_fig = 2 if a.report is None else 3
+    say(f"wrote {Path(args.out) / 'analysis.json'}, report.md and {n_fig} figures")
+    return _print_result(args, a, info)
+
+
+def _write_outputs(args, plan, a, src, facts, plants, info, loop) -> None:
+    """analysis.json, report.md and the figures in the output folder; ``loop``: K, Kd, weights."""
+    from muarc.outputs import output_folder
+
+    K, Kd, weights = loop
     with output_folder(args.out, force=args.force, kind="analyze", plan=plan) as out:
         tmp = out.path
         doc = {
@@ -304,13 +312,20 @@ def run(args: argparse.Namespace) -> int:
             "loop_facts": dict(facts or {"kind": "model"}),
             "design_model": plants.description,
             "order": info["order"],
-            "sample_rate_hz": fs,
+            "sample_rate_hz": info["fs"],
         }
         (tmp / "analysis.json").write_text(json.dumps(_clean(doc), indent=1) + "\n")
         (tmp / "report.md").write_text(_report_md(args.controller, args.model, src, a, info))
         _figures(tmp, a, plants, K, Kd, weights, info)
-    n_fig = 2 if a.report is None else 3
-    say(f"wrote {Path(args.out) / 'analysis.json'}, report.md and {n_fig} figures")
+
+
+def _print_result(args, a, info) -> int:
+    """The result lines on stdout; exit status 1 when the nominal loop is unstable."""
+    from muarc.cli.design import loop_lines
+
+    fs = info["fs"]
+    m = a.margins
+    stable = bool(a.stable and m.applicable)
     # the result lines on stdout (--quiet silences the progress on stderr only)
     head = (
         "no weights recorded (tuned on measured FRFs): margins only"

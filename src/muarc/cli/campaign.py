@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import argparse
 
+from muarc.cli._common import integer_at_least
+
 
 def load_studies() -> None:
     """Register the cases and campaigns of installed plug-ins and of muarc's own studies.
@@ -100,16 +102,6 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _positive_int(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {v}")
-    return v
-
-
 def register(sub) -> None:
     p = sub.add_parser(
         "campaign",
@@ -132,7 +124,7 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--workers",
-        type=_positive_int,
+        type=integer_at_least(1),
         metavar="N",
         help="worker processes of the local cluster (default: one per core; "
         "1: serially in this process)",
@@ -150,7 +142,7 @@ def register(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar or messages")
     p.add_argument(
         "--batch-size",
-        type=_positive_int,
+        type=integer_at_least(1),
         metavar="N",
         help="runs per task (default: about 8 tasks per worker, at most 250)",
     )

@@ -184,6 +184,42 @@ def run(args: argparse.Namespace) -> int:
     )
     ff = _feedforward(args, ws, model, say)
     u_max = args.u_max if args.u_max is not None else float(ws.controller.get("u_max", math.inf))
+    if variants:
+        say(f"the loop must also be stable on: {', '.join(sorted(variants))}")
+    d = design_controller(
+        G,
+        ws.weights,
+        structure=ws.structure,
+        full=full,
+        variants=variants,
+        options=opt,
+        progress=_progress(say),
+        sampled_plant=Gd,
+    )
+    notes = _checked_notes(args, d, say)
+    from dataclasses import replace
+
+    d = replace(d, notes=tuple(notes))
+    mf = controller_model_file(
+        d,
+        feedforward=ff,
+        u_max=u_max,
+        weights=ws.specs,
+        name="K",
+        provenance=provenance(
+            (args.model,) + ((args.weights,) if args.weights not in ("auto", "paper") else ()),
+            weights_source=ws.source,
+        ),
+        **_design_record(model, ws, G, dw, opt),
+    )
+    save_model(args.out, mf, force=args.force)
+    say(f"wrote {args.out}")
+    _print_summary(ws, d, dw, notes)
+    return 0
+
+
+def _progress(say):
+    """The progress callback of the design: rho trials, reductions, the result."""
 
     def progress(stage: str, info: dict) -> None:
         if stage in ("rho_trial", "step_down"):
@@ -202,18 +238,11 @@ def run(args: argparse.Namespace) -> int:
                 f"{info['rs_margin']:.4g}"
             )
 
-    if variants:
-        say(f"the loop must also be stable on: {', '.join(sorted(variants))}")
-    d = design_controller(
-        G,
-        ws.weights,
-        structure=ws.structure,
-        full=full,
-        variants=variants,
-        options=opt,
-        progress=progress,
-        sampled_plant=Gd,
-    )
+    return progress
+
+
+def _checked_notes(args, d, say) -> list[str]:
+    """The design's notes (with ``--check-twin``'s); refuse a loop that is not stable."""
     notes = list(d.notes)
     if args.check_twin:
         from muarc.design import closed_loop_stable
@@ -231,24 +260,11 @@ def run(args: argparse.Namespace) -> int:
         raise DesignFailedError(
             "the designed loop is not stable (nothing written): " + "; ".join(notes)
         )
-    from dataclasses import replace
+    return notes
 
-    d = replace(d, notes=tuple(notes))
-    mf = controller_model_file(
-        d,
-        feedforward=ff,
-        u_max=u_max,
-        weights=ws.specs,
-        name="K",
-        provenance=provenance(
-            (args.model,) + ((args.weights,) if args.weights not in ("auto", "paper") else ()),
-            weights_source=ws.source,
-        ),
-        **_design_record(model, ws, G, dw, opt),
-    )
-    save_model(args.out, mf, force=args.force)
-    say(f"wrote {args.out}")
-    # the result lines on stdout (--quiet silences the progress on stderr only)
+
+def _print_summary(ws, d, dw, notes: list[str]) -> None:
+    """The result lines on stdout (``--quiet`` silences the progress on stderr only)."""
     print(
         f"{ws.structure} design: nominal loop {'stable' if d.stable_nominal else 'UNSTABLE'}"
         + (
@@ -264,7 +280,6 @@ def run(args: argparse.Namespace) -> int:
     )
     for line in summary_lines(d, dw) + [f"note: {n}" for n in notes]:
         print(f"  {line}")
-    return 0
 
 
 def register(sub) -> None:

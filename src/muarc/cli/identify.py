@@ -242,6 +242,22 @@ def register(sub) -> None:
     )
     p.add_argument("--out", required=True, help="model file to write (JSON)")
     p.add_argument("--record", help="tracking time record (u, y_m; fs) for the time-domain LS")
+    _add_structure_arguments(p)
+    _add_fit_arguments(p)
+    p.add_argument("--period", type=int, help="samples per excitation period (multisine record)")
+    p.add_argument(
+        "--transient-periods",
+        type=int,
+        default=1,
+        help="leading periods discarded (multisine record, default 1)",
+    )
+    p.add_argument("--figures", help="folder for the fit-quality figures (PNG)")
+    add_output_flags(p)
+    p.set_defaults(func=run)
+
+
+def _add_structure_arguments(p) -> None:
+    """The model structure: modal, stage or rational, modes, lag, delay, G3."""
     p.add_argument(
         "--structure",
         choices=["auto", "modal", "rigid", "suspended", "stage", "rational"],
@@ -296,6 +312,10 @@ def register(sub) -> None:
         help="no high-frequency factor (stage "
         "structure; with auto: the stage structure is not tried)",
     )
+
+
+def _add_fit_arguments(p) -> None:
+    """The fit band, split, rational orders, uncertainty weight and friction sharpness."""
     p.add_argument("--band", type=float_pair, metavar="LO,HI", help="fit band (rad/s)")
     p.add_argument(
         "--split",
@@ -324,13 +344,3 @@ def register(sub) -> None:
         type=positive,
         help="arctan sharpness of the friction (s/m); estimated from the record if omitted",
     )
-    p.add_argument("--period", type=int, help="samples per excitation period (multisine record)")
-    p.add_argument(
-        "--transient-periods",
-        type=int,
-        default=1,
-        help="leading periods discarded (multisine record, default 1)",
-    )
-    p.add_argument("--figures", help="folder for the fit-quality figures (PNG)")
-    add_output_flags(p)
-    p.set_defaults(func=run)

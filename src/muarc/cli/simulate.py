@@ -118,7 +118,7 @@ def _run_twin(args: argparse.Namespace, say) -> int:
     from muarc.design.controller_file import read_controller
     from muarc.io import load_model
     from muarc.metrics import tracking_metrics
-    from muarc.outputs import check_output_dir, output_folder
+    from muarc.outputs import check_output_dir
     from muarc.sim import as_stage_model
     from muarc.studies.chen2013.cases import paper_trajectory
 
@@ -143,62 +143,13 @@ def _run_twin(args: argparse.Namespace, say) -> int:
     rng = np.random.default_rng(args.seed)
     lim = "no input limit" if c.u_max == math.inf else f"input limit u_max = {c.u_max:g}"
     say(f"{args.runtime} runtime, {args.duration:g} s at {args.speed} speed, Ts = {Ts:g} s, {lim}")
-    if args.runtime == "sim":
-        from muarc.sim import simulate
-
-        res = simulate(
-            c.loop_controller(), traj, twin=twin, n_sub=args.n_sub, rng=rng, check_limits=False
-        )
-    elif args.runtime == "python":
-        from muarc.sim.stepwise import run_closed_loop
-
-        res = run_closed_loop(
-            c.runtime(y0=y0).step, traj, twin=twin, Ts=Ts, n_sub=args.n_sub, rng=rng
-        )
-    else:
-        res = _run_c(c, args, traj, twin, rng, y0, say)
+    res = _twin_run(c, args, traj, twin, rng, y0, say)
     fw = min(10.0, args.duration / 2)
     m = tracking_metrics(res, final_window=fw)
     chk = _settling(res, traj.parked(res.t), as_stage_model(twin))
     say("done")
     if args.out:
-        from muarc.report.timefigures import plot_tracking
-
-        with output_folder(args.out, force=args.force, kind="simulate", plan=plan) as out:
-            tmp = out.path
-            (Path(tmp) / "metrics.json").write_text(
-                json.dumps(
-                    {
-                        "runtime": args.runtime,
-                        "speed": args.speed,
-                        "duration_s": args.duration,
-                        "final_window_s": fw,
-                        "Ts": Ts,
-                        **{k: float(v) for k, v in m.items()},
-                        "settling": _settling_dict(chk),
-                    },
-                    indent=1,
-                )
-                + "\n"
-            )
-            np.savez(
-                Path(tmp) / "signals.npz",
-                t=res.t,
-                y=res.y,
-                y_meas=res.y_meas,
-                yd=res.yd,
-                vd=res.vd,
-                ad=res.ad,
-                e=res.e,
-                u=res.u,
-            )
-            plot_tracking(
-                Path(tmp) / "tracking.png",
-                res.t,
-                res.yd,
-                {args.runtime: res.e},
-                title=f"{args.controller} on the twin ({args.speed} speed)",
-            )
+        _write_twin_outputs(args, plan, res, m, chk, fw, Ts)
     _raise_unless_settled(chk, args.out)  # after the outputs: they show what the loop does
     # the result line on stdout (--quiet silences the progress on stderr only)
     print(
@@ -206,6 +157,67 @@ def _run_twin(args: argparse.Namespace, say) -> int:
         f"um, L2u {m['L2u']:.4g}, c_u {m['c_u']:.4g} ({args.runtime} runtime)"
     )
     return 0
+
+
+def _twin_run(c, args, traj, twin, rng, y0, say):
+    """The closed loop on the twin in the runtime ``args.runtime``: sim kernel, Python or C."""
+    if args.runtime == "sim":
+        from muarc.sim import simulate
+
+        return simulate(
+            c.loop_controller(), traj, twin=twin, n_sub=args.n_sub, rng=rng, check_limits=False
+        )
+    if args.runtime == "python":
+        from muarc.sim.stepwise import run_closed_loop
+
+        return run_closed_loop(
+            c.runtime(y0=y0).step, traj, twin=twin, Ts=c.discrete.Ts, n_sub=args.n_sub, rng=rng
+        )
+    return _run_c(c, args, traj, twin, rng, y0, say)
+
+
+def _write_twin_outputs(args, plan, res, m, chk, fw: float, Ts: float) -> None:
+    """metrics.json, signals.npz and tracking.png of a run on the twin."""
+    import numpy as np
+
+    from muarc.outputs import output_folder
+    from muarc.report.timefigures import plot_tracking
+
+    with output_folder(args.out, force=args.force, kind="simulate", plan=plan) as out:
+        tmp = out.path
+        (Path(tmp) / "metrics.json").write_text(
+            json.dumps(
+                {
+                    "runtime": args.runtime,
+                    "speed": args.speed,
+                    "duration_s": args.duration,
+                    "final_window_s": fw,
+                    "Ts": Ts,
+                    **{k: float(v) for k, v in m.items()},
+                    "settling": _settling_dict(chk),
+                },
+                indent=1,
+            )
+            + "\n"
+        )
+        np.savez(
+            Path(tmp) / "signals.npz",
+            t=res.t,
+            y=res.y,
+            y_meas=res.y_meas,
+            yd=res.yd,
+            vd=res.vd,
+            ad=res.ad,
+            e=res.e,
+            u=res.u,
+        )
+        plot_tracking(
+            Path(tmp) / "tracking.png",
+            res.t,
+            res.yd,
+            {args.runtime: res.e},
+            title=f"{args.controller} on the twin ({args.speed} speed)",
+        )
 
 
 # --- --model: the closed loop on the user's own identified model ----------------------------
@@ -336,16 +348,9 @@ def _run_model(args, say) -> int:
     from muarc.metrics import tracking_metrics
     from muarc.outputs import check_output_dir
     from muarc.sim import simulate
-    from muarc.sim.lti_stage import low_frequency_dynamics, stage_model_from_lti
+    from muarc.sim.lti_stage import low_frequency_dynamics
 
-    if args.runtime != "sim" or args.c_dir:
-        from muarc.errors import MuarcInputError
-
-        raise MuarcInputError(
-            f"--model runs on the muarc.sim kernel only, got --runtime "
-            f"{args.runtime}{' --c-dir' if args.c_dir else ''}: use --twin "
-            "for the Python and C runtimes"
-        )
+    _check_model_runtime(args)
     ins = (args.controller, args.model)
     plan = (
         None
@@ -365,25 +370,7 @@ def _run_model(args, say) -> int:
     af, beta, fdis = _friction(model, say) if not args.no_friction else (0.0, 1.0, 0.0)
     traj, mo, move = _model_trajectory(args, lf, f_low, c.u_max, af * math.pi / 2, say)
     pade_s, shift = _split_delay(delay_s, Ts, args.computation_delay)
-    stage = stage_model_from_lti(
-        P,
-        delay_s=pade_s,
-        delay_omega_max=math.pi / Ts,
-        coulomb=af,
-        beta=beta,
-        disturbance=fdis,
-        encoder_resolution=args.encoder_resolution,
-        noise_std=args.noise_std,
-    )
-    n_pade = stage.n_states - P.nstates
-    parts = [f"1 sample shift ({'computation' if args.computation_delay else 'input delay'})"]
-    parts = (parts if shift else []) + (
-        [f"Pade order {n_pade} of {1e6 * pade_s:.4g} us of input delay"] if pade_s > 0 else []
-    )
-    say(
-        f"Ts = {Ts:g} s; delay: {' + '.join(parts) or 'none'}; encoder "
-        f"{args.encoder_resolution:g} m, noise {args.noise_std:g} m rms"
-    )
+    stage, n_pade = _model_stage(args, P, pade_s, shift, Ts, (af, beta, fdis), say)
     res = simulate(
         c.loop_controller(),
         traj,
@@ -429,6 +416,45 @@ def _run_model(args, say) -> int:
         f"{args.model})"
     )
     return 0
+
+
+def _check_model_runtime(args) -> None:
+    """Refuse the Python and C runtimes: ``--model`` runs on the muarc.sim kernel only."""
+    if args.runtime != "sim" or args.c_dir:
+        from muarc.errors import MuarcInputError
+
+        raise MuarcInputError(
+            f"--model runs on the muarc.sim kernel only, got --runtime "
+            f"{args.runtime}{' --c-dir' if args.c_dir else ''}: use --twin "
+            "for the Python and C runtimes"
+        )
+
+
+def _model_stage(args, P, pade_s: float, shift: bool, Ts: float, friction, say):
+    """The stage of the model (friction, delay, encoder, noise) and its Pade order."""
+    from muarc.sim.lti_stage import stage_model_from_lti
+
+    af, beta, fdis = friction
+    stage = stage_model_from_lti(
+        P,
+        delay_s=pade_s,
+        delay_omega_max=math.pi / Ts,
+        coulomb=af,
+        beta=beta,
+        disturbance=fdis,
+        encoder_resolution=args.encoder_resolution,
+        noise_std=args.noise_std,
+    )
+    n_pade = stage.n_states - P.nstates
+    parts = [f"1 sample shift ({'computation' if args.computation_delay else 'input delay'})"]
+    parts = (parts if shift else []) + (
+        [f"Pade order {n_pade} of {1e6 * pade_s:.4g} us of input delay"] if pade_s > 0 else []
+    )
+    say(
+        f"Ts = {Ts:g} s; delay: {' + '.join(parts) or 'none'}; encoder "
+        f"{args.encoder_resolution:g} m, noise {args.noise_std:g} m rms"
+    )
+    return stage, n_pade
 
 
 def run(args: argparse.Namespace) -> int:
@@ -483,6 +509,28 @@ def register(sub) -> None:
         default=None,
         help="seconds (default: 20 with --twin, two cycles with --model)",
     )
+    _add_model_arguments(p)
+    p.add_argument(
+        "--runtime",
+        choices=["sim", "python", "c"],
+        default="sim",
+        help="muarc.sim kernel (default), Python runtime, or compiled exported C (--twin only)",
+    )
+    p.add_argument(
+        "--c-dir",
+        help="with --runtime c: a folder written by muarc export --c (only the files its "
+        "manifest lists, unchanged, are compiled; default: export now)",
+    )
+    p.add_argument("--no-feedforward", action="store_true", help="feedback only")
+    p.add_argument("--n-sub", type=int, default=1, help="plant sub-steps per sample")
+    p.add_argument("--seed", type=int, default=0, help="seed of the noise (if any)")
+    p.add_argument("--out", help="folder for metrics.json, signals.npz and the figures")
+    add_output_flags(p)
+    p.set_defaults(func=run)
+
+
+def _add_model_arguments(p) -> None:
+    """The ``--model`` options: motion, encoder, noise, computation delay, friction."""
     p.add_argument(
         "--trajectory",
         type=motion_spec,
@@ -516,23 +564,6 @@ def register(sub) -> None:
         action="store_true",
         help="--model: leave out the friction of the time-domain fit",
     )
-    p.add_argument(
-        "--runtime",
-        choices=["sim", "python", "c"],
-        default="sim",
-        help="muarc.sim kernel (default), Python runtime, or compiled exported C (--twin only)",
-    )
-    p.add_argument(
-        "--c-dir",
-        help="with --runtime c: a folder written by muarc export --c (only the files its "
-        "manifest lists, unchanged, are compiled; default: export now)",
-    )
-    p.add_argument("--no-feedforward", action="store_true", help="feedback only")
-    p.add_argument("--n-sub", type=int, default=1, help="plant sub-steps per sample")
-    p.add_argument("--seed", type=int, default=0, help="seed of the noise (if any)")
-    p.add_argument("--out", help="folder for metrics.json, signals.npz and the figures")
-    add_output_flags(p)
-    p.set_defaults(func=run)
 
 
 def _nonnegative(text: str) -> float:

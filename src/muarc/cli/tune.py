@@ -14,18 +14,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from muarc.cli._common import Say, add_output_flags, positive, sample_rate
-
-
-def _count(text: str) -> int:
-    """An integer >= 0 (argparse type)."""
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return v
+from muarc.cli._common import Say, add_output_flags, integer_at_least, positive, sample_rate
 
 
 def _margin(text: str) -> float:
@@ -134,11 +123,11 @@ def register(sub) -> None:
                         "resonances, a second-order low-pass)")  # fmt: skip
     p.add_argument("--margin", type=_margin, default=0.5,
                    help="disk margin every loop must reach (balanced; default 0.5)")  # fmt: skip
-    p.add_argument("--unstable-poles", type=_count, default=0,
+    p.add_argument("--unstable-poles", type=integer_at_least(0), default=0,
                    help="open-loop plant poles in Re s > 0 (default 0)")  # fmt: skip
     p.add_argument(
         "--integrators",
-        type=_count,
+        type=integer_at_least(0),
         help="plant poles at s = 0 (default: counted from the low-frequency slope)",
     )
     p.add_argument(
@@ -147,6 +136,8 @@ def register(sub) -> None:
         help="bound on |S| on every line (dB; default: the disk margin's only)",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the perturbed starts")
-    p.add_argument("--starts", type=_count, default=4, help="local searches (default 4)")
+    p.add_argument(
+        "--starts", type=integer_at_least(0), default=4, help="local searches (default 4)"
+    )
     add_output_flags(p)
     p.set_defaults(func=run)

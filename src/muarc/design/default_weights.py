@@ -479,16 +479,7 @@ def default_weights(
     ('first_mode', 21.0, 95.5)
     """
     fs = sample_rate_hz
-    if isinstance(fs, bool) or not isinstance(fs, int | float) or not (0 < fs < math.inf):
-        raise WeightSpecError(f"sample_rate_hz must be a number of Hz > 0, found {fs!r}")
-    n_c = computation_delay_samples
-    if isinstance(n_c, bool) or not isinstance(n_c, int | np.integer) or not 0 <= n_c <= 100:
-        raise WeightSpecError(
-            f"computation_delay_samples must be an integer in [0, 100], found {n_c!r}"
-        )
-    G = ct.ss(stage.nominal)
-    if (G.ninputs, G.noutputs) != (1, 1):
-        raise WeightSpecError(f"the nominal model must be SISO, found {G.noutputs}x{G.ninputs}")
+    G = _checked_nominal(stage, fs, computation_delay_samples)
     T = 1.0 / fs
     w_nyq = math.pi * fs
 
@@ -502,16 +493,7 @@ def default_weights(
     band = stage.band_max_hz * TWO_PI if stage.band_max_hz else w_nyq
     w_u = min(band, 0.5 * w_nyq)
     W3, spec3, w_u = _uncertainty_weight(w_u, stage.delay_s, n_pade, w_nyq, warp)
-    limits = {"delay": PHASE_BUDGET_RAD / tau, "nyquist": NYQUIST_FRACTION * w_nyq}
-    first = stage.modes[0] if stage.modes else None
-    if first is not None and not first.collocated:
-        limits["first_mode"] = NONCOLLOCATED_FRACTION * TWO_PI * first.f_hz
-    elif first is not None:
-        notes.append(
-            f"first mode {first.f_hz:.4g} Hz is collocated: it does not limit the "
-            "crossover (the design model holds it)"
-        )
-    limits["uncertainty"] = UNCERTAINTY_FRACTION * w_u
+    limits = _crossover_limits(stage, tau, w_nyq, w_u, notes)
     limited_by = min(limits, key=limits.get)
     wc = limits[limited_by]
     nu_c = warp(wc)
@@ -538,18 +520,7 @@ def default_weights(
     order = sum(int(ct.ss(v).nstates) for v in (G_design, W1, W2)) + int(
         ct.minreal(ct.ss(W3), verbose=False).nstates
     )
-    design = {
-        "rs_target": 1.0,
-        "max_order": order,
-        "units": "um",
-        "rho_bounds": [0.05, 4.0],
-        "rho_iterations": 6,
-        "n_omega": 200,
-        "omega_min": nu_b * 1e-3,
-        "omega_max": 3.0 * warp(0.95 * w_nyq),
-        "sample_rate_hz": float(fs),
-        "method": "tustin",
-    }
+    design = _design_settings(order, nu_b, float(warp(0.95 * w_nyq)), fs)
     return DefaultWeights(
         weights=weights,
         specs=specs,
@@ -565,3 +536,50 @@ def default_weights(
         uncertainty_hz=w_unc_hz,
         notes=tuple(notes),
     )
+
+
+def _checked_nominal(stage: StageDesignModel, fs, n_c) -> ct.StateSpace:
+    """The SISO nominal model, the sample rate (Hz) and computation delay checked first."""
+    if isinstance(fs, bool) or not isinstance(fs, int | float) or not (0 < fs < math.inf):
+        raise WeightSpecError(f"sample_rate_hz must be a number of Hz > 0, found {fs!r}")
+    if isinstance(n_c, bool) or not isinstance(n_c, int | np.integer) or not 0 <= n_c <= 100:
+        raise WeightSpecError(
+            f"computation_delay_samples must be an integer in [0, 100], found {n_c!r}"
+        )
+    G = ct.ss(stage.nominal)
+    if (G.ninputs, G.noutputs) != (1, 1):
+        raise WeightSpecError(f"the nominal model must be SISO, found {G.noutputs}x{G.ninputs}")
+    return G
+
+
+def _crossover_limits(
+    stage: StageDesignModel, tau: float, w_nyq: float, w_u: float, notes: list[str]
+) -> dict[str, float]:
+    """Upper limits (rad/s) of the crossover: delay, Nyquist, first mode, uncertainty."""
+    limits = {"delay": PHASE_BUDGET_RAD / tau, "nyquist": NYQUIST_FRACTION * w_nyq}
+    first = stage.modes[0] if stage.modes else None
+    if first is not None and not first.collocated:
+        limits["first_mode"] = NONCOLLOCATED_FRACTION * TWO_PI * first.f_hz
+    elif first is not None:
+        notes.append(
+            f"first mode {first.f_hz:.4g} Hz is collocated: it does not limit the "
+            "crossover (the design model holds it)"
+        )
+    limits["uncertainty"] = UNCERTAINTY_FRACTION * w_u
+    return limits
+
+
+def _design_settings(order: int, nu_b: float, nu_top: float, fs: float) -> dict:
+    """The ``[design]`` table: order bound, rho search, w-plane grid up to ``3 nu_top``."""
+    return {
+        "rs_target": 1.0,
+        "max_order": order,
+        "units": "um",
+        "rho_bounds": [0.05, 4.0],
+        "rho_iterations": 6,
+        "n_omega": 200,
+        "omega_min": nu_b * 1e-3,
+        "omega_max": 3.0 * nu_top,
+        "sample_rate_hz": float(fs),
+        "method": "tustin",
+    }

@@ -126,41 +126,54 @@ def arc_source(prefix: str, ff: Feedforward | None, Ts: float) -> str:
     >>> print(arc_source("muarc_K", ff, 2e-4).splitlines()[0])
     static const double muarc_K_BETA = 80.0;
     """
-    P = prefix
-    lim = f"{prefix.upper()}_U_MAX"
-    parts = []
+    parts = _arc_constants(prefix, ff, Ts)
     if ff is not None:
-        st = ff.settings
-        lo, hi = st.bounds
-        f = filter_matrices(st.tau_f, Ts)
-        g0 = st.gamma_matrix.ravel()
+        parts.append(_arc_estimator(prefix, Ts))
+    parts.append(_arc_controller(prefix, ff))
+    return "\n".join(parts)
+
+
+def _arc_constants(P: str, ff: Feedforward | None, Ts: float) -> list[str]:
+    """The compiled-in settings: estimator constants and, when adapting, the Hf matrices."""
+    if ff is None:
+        return []
+    parts = []
+    st = ff.settings
+    lo, hi = st.bounds
+    f = filter_matrices(st.tau_f, Ts)
+    g0 = st.gamma_matrix.ravel()
+    parts.append(
+        "\n".join(
+            [
+                f"static const double {P}_BETA = {_lit(ff.beta, False)};",
+                f"static const double {P}_ALPHA = {_lit(st.alpha, False)};",
+                f"static const double {P}_NU = {_lit(st.nu, False)};",
+                f"static const double {P}_RHO_M = {_lit(st.rho_M, False)};",
+                _arr1(f"{P}_TH_LO", lo, "double", False),
+                _arr1(f"{P}_TH_HI", hi, "double", False),
+                _arr1(f"{P}_TH0", np.asarray(st.theta0, float), "double", False),
+                _arr1(f"{P}_GAMMA0", g0, "double", False),
+            ]
+        )
+    )
+    if ff.adaptive:  # the regressor filters run only when adapting (static: unused)
         parts.append(
             "\n".join(
                 [
-                    f"static const double {P}_BETA = {_lit(ff.beta, False)};",
-                    f"static const double {P}_ALPHA = {_lit(st.alpha, False)};",
-                    f"static const double {P}_NU = {_lit(st.nu, False)};",
-                    f"static const double {P}_RHO_M = {_lit(st.rho_M, False)};",
-                    _arr1(f"{P}_TH_LO", lo, "double", False),
-                    _arr1(f"{P}_TH_HI", hi, "double", False),
-                    _arr1(f"{P}_TH0", np.asarray(st.theta0, float), "double", False),
-                    _arr1(f"{P}_GAMMA0", g0, "double", False),
+                    _arr2(f"{P}_F_PHI", f["Phi"], "double", False),
+                    _arr1(f"{P}_F_G", f["G"], "double", False),
+                    _arr1(f"{P}_F_GA", f["Ga"], "double", False),
+                    _arr1(f"{P}_F_GB", f["Gb"], "double", False),
+                    _arr2(f"{P}_F_C", f["C"], "double", False),
                 ]
             )
         )
-        if ff.adaptive:  # the regressor filters run only when adapting (static: unused)
-            parts.append(
-                "\n".join(
-                    [
-                        _arr2(f"{P}_F_PHI", f["Phi"], "double", False),
-                        _arr1(f"{P}_F_G", f["G"], "double", False),
-                        _arr1(f"{P}_F_GA", f["Ga"], "double", False),
-                        _arr1(f"{P}_F_GB", f["Gb"], "double", False),
-                        _arr2(f"{P}_F_C", f["C"], "double", False),
-                    ]
-                )
-            )
-        parts.append(f"""
+    return parts
+
+
+def _arc_estimator(P: str, Ts: float) -> str:
+    """The feedforward, the power-iteration lambda_max and the least-squares step."""
+    return f"""
 double {P}_feedforward(const double theta[4], double vd, double ad) {{
     const double phid[4] = {{-ad, -vd, -atan({P}_BETA * vd), 1.0}};
     return -(((phid[0] * theta[0] + phid[1] * theta[1]) + phid[2] * theta[2])
@@ -220,18 +233,12 @@ double {P}_ls_step(double theta[4], double gamma[16], const double phi[4], doubl
     }}
     return eps;
 }}
-""")
-    init_ff = ""
-    ff_step = "    (void)vd; (void)ad;\n    uff = 0.0;\n"
-    est = ""
-    if ff is not None:
-        init_ff = (
-            f"    for (i = 0; i < 4; ++i) s->theta[i] = {P}_TH0[i];\n"
-            f"    for (i = 0; i < 16; ++i) s->gamma[i] = {P}_GAMMA0[i];\n"
-        )
-        ff_step = f"    uff = {P}_feedforward(s->theta, vd, ad);\n"
-        if ff.adaptive:
-            est = f"""    {{
+"""
+
+
+def _arc_step_estimator(P: str) -> str:
+    """The estimator block of ``ctrl_step``: the Hf filters over one sample, then ``ls_step``."""
+    return f"""    {{
         double hy1, hy2, phi[4], t0, t1;
         if (s->k > 0) {{  /* Hf filters over [t_k-1, t_k] */
             t0 = {P}_F_PHI[0][0] * s->zy[0] + {P}_F_PHI[0][1] * s->zy[1];
@@ -254,8 +261,24 @@ double {P}_ls_step(double theta[4], double gamma[16], const double phi[4], doubl
         s->eps = {P}_ls_step(s->theta, s->gamma, phi, s->zu[0]);
     }}
 """
+
+
+def _arc_controller(P: str, ff: Feedforward | None) -> str:
+    """``ctrl_init``, ``ctrl_step`` (feedback, feedforward, limit, anti-windup), ``ctrl_run``."""
+    lim = f"{P.upper()}_U_MAX"
+    init_ff = ""
+    ff_step = "    (void)vd; (void)ad;\n    uff = 0.0;\n"
+    est = ""
+    if ff is not None:
+        init_ff = (
+            f"    for (i = 0; i < 4; ++i) s->theta[i] = {P}_TH0[i];\n"
+            f"    for (i = 0; i < 16; ++i) s->gamma[i] = {P}_GAMMA0[i];\n"
+        )
+        ff_step = f"    uff = {P}_feedforward(s->theta, vd, ad);\n"
+        if ff.adaptive:
+            est = _arc_step_estimator(P)
     unused = "" if (ff is not None and ff.adaptive) else "    (void)vm; (void)ym_old;\n"
-    parts.append(f"""
+    return f"""
 void {P}_ctrl_init({P}_ctrl_state *s, double y0) {{
     int i;
     {P}_ss_init(&s->fb);
@@ -269,7 +292,7 @@ void {P}_ctrl_init({P}_ctrl_state *s, double y0) {{
 }}
 
 double {P}_ctrl_step({P}_ctrl_state *s, double ym, double yd, double vd, double ad) {{
-    const double vm = s->k == 0 ? 0.0 : (ym - s->ym_prev) / {prefix.upper()}_TS;
+    const double vm = s->k == 0 ? 0.0 : (ym - s->ym_prev) / {P.upper()}_TS;
     const double ym_old = s->ym_prev, w = -(ym - yd);
     double ufb, uff, ucmd, u, sv = 0.0;
     (void)sv;
@@ -289,5 +312,4 @@ void {P}_ctrl_run({P}_ctrl_state *s, const double *ym, const double *yd, const d
     long k;
     for (k = 0; k < n; ++k) u[k] = {P}_ctrl_step(s, ym[k], yd[k], vd[k], ad[k]);
 }}
-""")
-    return "\n".join(parts)
+"""

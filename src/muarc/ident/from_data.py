@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import control as ct
 import numpy as np
@@ -160,69 +161,35 @@ def identify_from_data(
     """
     say = progress or (lambda _m: None)
     t0 = time.perf_counter()
-    timings: dict[str, float] = {}
     notes: list[str] = []
     if structure not in STRUCTURES:
         raise FitError(f"structure must be one of {STRUCTURES}, got {structure!r}")
     data = as_frf_data(frf)
-    var_est = data.variance is None
-    w, H = data.omega, data.H
-    modal = structure in MODAL_STRUCTURES
-    if modal:
-        check_stage_frf(
-            w, H, estimate_frf_variance(H) if H.size >= 3 else np.ones(H.size), data.source
-        )
-    variance = estimate_frf_variance(data.H) if var_est else data.variance
-    # the modal path weighs lines by their relative noise: the robust estimate
-    var_m = estimate_frf_variance(H, robust=True) if var_est and modal else variance
-    if var_est:
-        notes.append("no variances given: estimated from the line-to-line roughness")
-    t = time.perf_counter()
-    structure, variance, band, split, nominal, full, fitp, berr, parts = _fit(
-        w,
-        H,
-        variance,
-        var_m,
-        structure,
-        n_modes,
-        lag,
-        delay,
-        pade,
-        band,
-        split,
-        high_orders,
-        orders,
-        integrators,
-        notes,
-        say,
-    )
-    timings["fit"] = time.perf_counter() - t
-    ident = DataIdentification(
-        frf=FRFData(w, H, variance=variance, coherence=data.coherence, source=data.source),
-        variance_estimated=var_est,
+    variance, var_m = _variances(data, structure in MODAL_STRUCTURES, notes)
+    req = _FitRequest(
+        w=data.omega,
+        H=data.H,
+        variance=variance,
+        var_m=var_m,
         structure=structure,
-        nominal=nominal,
-        full=full,
-        high=parts["high"],
-        stage=parts["stage"],
-        rational=parts["rational"],
-        weight=None,
-        band=(float(band[0]), float(band[1])),
-        split=None if structure != "stage" or high_orders is None else float(split),
-        resonances=tuple(parts["resonances"]),
-        fit_percent=float(fitp),
-        band_errors=berr,
-        rigid=None,
-        beta=None,
-        beta_estimated=False,
-        modal=parts["modal"],
-        choice=parts["choice"],
-        pade_order=parts["pade_order"],
-        vector=parts["vector"],
+        n_modes=n_modes,
+        lag=lag,
+        delay=delay,
+        pade=pade,
+        band=band,
+        split=split,
+        high_orders=high_orders,
+        orders=orders,
+        integrators=integrators,
+        notes=notes,
+        say=say,
     )
-    m = (w >= band[0]) & (w <= band[1])
-    quality, berr = _judge(ident, m, berr, notes)
-    status = "poor" if quality.poor else "ok"
+    t = time.perf_counter()
+    fitted = _fit(req)
+    timings = {"fit": time.perf_counter() - t}
+    ident = _identification(data, high_orders, fitted)
+    m = (data.omega >= fitted.band[0]) & (data.omega <= fitted.band[1])
+    quality, berr = _judge(ident, m, fitted.band_errors, notes)
     wfit = None
     if weight:
         t = time.perf_counter()
@@ -231,15 +198,9 @@ def identify_from_data(
     rigid, beta_used, beta_est = None, None, False
     if record is not None:
         t = time.perf_counter()
-        rigid, beta_used, beta_est = _time_domain(record, ident, beta)
+        rigid, beta_used, beta_est = _time_domain(record, ident, beta, say)
         timings["time_domain"] = time.perf_counter() - t
-        say(
-            f"time-domain LS: M={rigid.M:.4g} B={rigid.B:.4g} Af={rigid.Af:.4g} "
-            f"Fdis={rigid.Fdis:.4g} (beta {beta_used:.4g} s/m)"
-        )
     timings["total"] = time.perf_counter() - t0
-    from dataclasses import replace
-
     return replace(
         ident,
         weight=wfit,
@@ -250,33 +211,114 @@ def identify_from_data(
         timings=timings,
         band_errors=berr,
         quality=quality,
-        status=status,
+        status="poor" if quality.poor else "ok",
     )
 
 
-def _fit(
-    w,
-    H,
-    variance,
-    var_m,
-    structure,
-    n_modes,
-    lag,
-    delay,
-    pade,
-    band,
-    split,
-    high_orders,
-    orders,
-    integrators,
-    notes,
-    say,
-):
+def _variances(data: FRFData, modal: bool, notes: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """The line variances of the fit and of the modal path (estimated when not measured).
+
+    A modal structure first checks that the data can be a stage FRF at all.
+    """
+    var_est = data.variance is None
+    H = data.H
+    if modal:
+        check_stage_frf(
+            data.omega,
+            H,
+            estimate_frf_variance(H) if H.size >= 3 else np.ones(H.size),
+            data.source,
+        )
+    variance = estimate_frf_variance(data.H) if var_est else data.variance
+    # the modal path weighs lines by their relative noise: the robust estimate
+    var_m = estimate_frf_variance(H, robust=True) if var_est and modal else variance
+    if var_est:
+        notes.append("no variances given: estimated from the line-to-line roughness")
+    return variance, var_m
+
+
+def _identification(data: FRFData, high_orders, fitted: _Fitted) -> DataIdentification:
+    """The identification of the fitted model, before its judgement, weight and time-domain LS."""
+    structure, band, parts = fitted.structure, fitted.band, fitted.parts
+    return DataIdentification(
+        frf=FRFData(
+            data.omega,
+            data.H,
+            variance=fitted.variance,
+            coherence=data.coherence,
+            source=data.source,
+        ),
+        variance_estimated=data.variance is None,
+        structure=structure,
+        nominal=fitted.nominal,
+        full=fitted.full,
+        high=parts["high"],
+        stage=parts["stage"],
+        rational=parts["rational"],
+        weight=None,
+        band=(float(band[0]), float(band[1])),
+        split=None if structure != "stage" or high_orders is None else float(fitted.split),
+        resonances=tuple(parts["resonances"]),
+        fit_percent=float(fitted.fit_percent),
+        band_errors=fitted.band_errors,
+        rigid=None,
+        beta=None,
+        beta_estimated=False,
+        modal=parts["modal"],
+        choice=parts["choice"],
+        pade_order=parts["pade_order"],
+        vector=parts["vector"],
+    )
+
+
+@dataclass(frozen=True)
+class _Fitted:
+    """The model :func:`_fit` found: structure, line variances, band and split (rad/s), the
+    nominal and full systems, fit (%), band errors and the pieces (``parts``) it is made of."""
+
+    structure: str
+    variance: np.ndarray
+    band: tuple[float, float]
+    split: float | None
+    nominal: ct.StateSpace
+    full: ct.StateSpace
+    fit_percent: float
+    band_errors: dict
+    parts: dict
+
+
+@dataclass(frozen=True)
+class _FitRequest:
+    """What :func:`_fit` needs: the data (omega in rad/s), the structure and its options.
+
+    ``notes`` collects the remarks for the report; ``say`` reports progress.
+    """
+
+    w: np.ndarray
+    H: np.ndarray
+    variance: np.ndarray
+    var_m: np.ndarray
+    structure: str
+    n_modes: int | None
+    lag: bool | None
+    delay: bool | None
+    pade: int | None
+    band: tuple[float, float] | None
+    split: float | None
+    high_orders: tuple[int, int] | None
+    orders: tuple[int, int] | None
+    integrators: int
+    notes: list[str]
+    say: Callable[[str], None]
+
+
+def _fit(req: _FitRequest) -> _Fitted:
     """The model of ``structure`` on the data: modal (chosen), stage or rational.
 
-    Returns ``(structure, variance, band, split, nominal, full, fit %, band errors,
-    parts)``; ``parts`` holds the fitted pieces for :class:`DataIdentification`.
+    ``parts`` of the result holds the fitted pieces for :class:`DataIdentification`.
     """
+    w, H, variance, structure, band = req.w, req.H, req.variance, req.structure, req.band
+    split, n_modes, lag, say = req.split, req.n_modes, req.lag, req.say
     parts: dict = {
         "stage": None,
         "rational": None,
@@ -288,14 +330,14 @@ def _fit(
         "vector": None,
     }
     if structure in MODAL_STRUCTURES:
-        structure, band, choice = _choose_modal(
-            w, H, var_m, structure, n_modes, lag, delay, band, high_orders, notes, say
-        )
+        structure, band, choice = _choose_modal(req)
         m = (w >= band[0]) & (w <= band[1]) if band is not None else None
     if structure in MODAL_STRUCTURES:
-        structure, variance = "modal", var_m
+        structure, variance = "modal", req.var_m
         mod = choice.model
-        po = pade_order(mod.delay, band[1]) if pade is None else int(pade) * (mod.delay > 0)
+        po = (
+            pade_order(mod.delay, band[1]) if req.pade is None else int(req.pade) * (mod.delay > 0)
+        )
         nominal = full = mod.system(pade=po)
         parts.update(modal=mod, choice=choice, pade_order=po, resonances=choice.resonances.peaks)
         Gm = mod.response(w[m])
@@ -305,17 +347,17 @@ def _fit(
         nm = 1 if n_modes is None else n_modes
         lag = True if lag is None else lag
         band, split, nominal, full, fitp, berr, st_parts = stage_branch(
-            w, H, variance, nm, lag, high_orders, band, split, say
+            w, H, variance, nm, lag, req.high_orders, band, split, say
         )
         parts.update(st_parts)
     else:
         band = _band_or_all(band, w)
         nominal, fitp, berr, fitted = _rational_branch(
-            w, H, variance, band, orders, integrators, say
+            w, H, variance, band, req.orders, req.integrators, say
         )
         full = nominal
         parts.update(fitted)
-    return structure, variance, band, split, nominal, full, fitp, berr, parts
+    return _Fitted(structure, variance, band, split, nominal, full, fitp, berr, parts)
 
 
 def _weight(ident, m, k_sigma, spread, max_order, say):
@@ -332,9 +374,11 @@ def _weight(ident, m, k_sigma, spread, max_order, say):
     return wfit
 
 
-def _choose_modal(w, H, var_m, structure, n_modes, lag, delay, band, high_orders, notes, say):
+def _choose_modal(req: _FitRequest):
     """The modal structure chosen on held-out lines; with ``auto``, the paper's stage
     structure instead when it predicts them better.  Returns (structure, band, choice)."""
+    w, H, var_m, structure, band = req.w, req.H, req.var_m, req.structure, req.band
+    n_modes, lag, high_orders, say = req.n_modes, req.lag, req.high_orders, req.say
     band = _band_or_all(band, w)
     m = (w >= band[0]) & (w <= band[1])
     sigma = np.sqrt(var_m) / np.abs(H)
@@ -343,7 +387,7 @@ def _choose_modal(w, H, var_m, structure, n_modes, lag, delay, band, high_orders
         H[m],
         n_modes=n_modes,
         lag=lag,
-        delay=delay,
+        delay=req.delay,
         sigma=sigma[m],
         suspended={"rigid": False, "suspended": True}.get(structure),
     )
@@ -354,7 +398,7 @@ def _choose_modal(w, H, var_m, structure, n_modes, lag, delay, band, high_orders
             w, H, var_m, choice, n_modes, lag, high_orders, lambda t: (msgs.append(t), say(t))
         ):
             why = msgs[-1].split(": ", 1)[1].removesuffix(": chosen")
-            notes.append(
+            req.notes.append(
                 "structure: the paper's rigid body + mode(s) + lag + "
                 f"high-frequency factor G1 G2 G3: {why}"
             )
@@ -426,8 +470,18 @@ def _unusable_message(q, choice) -> str:
     )
 
 
-def _time_domain(record, ident, beta):
+def _time_domain(record, ident, beta, say):
     """Eq. 1 least squares on the record, the fitted force-path dynamics removed from u."""
+    rigid, beta_used, beta_est = _rigid_fit(record, ident, beta)
+    say(
+        f"time-domain LS: M={rigid.M:.4g} B={rigid.B:.4g} Af={rigid.Af:.4g} "
+        f"Fdis={rigid.Fdis:.4g} (beta {beta_used:.4g} s/m)"
+    )
+    return rigid, beta_used, beta_est
+
+
+def _rigid_fit(record, ident, beta):
+    """The eq. 1 fit: ``(rigid, beta used, beta estimated?)``."""
     dyn = None
     stage, mod = ident.stage, ident.modal
     if stage is not None:

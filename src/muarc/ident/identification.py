@@ -303,6 +303,14 @@ class DataIdentification:
             out["split_rad_s"] = self.split
         if self.resonances:
             out["resonances_rad_s"] = list(self.resonances)
+        out.update(self._physical_summary())
+        out.update(self._selection_summary())
+        out.update(self._extras_summary())
+        return out
+
+    def _physical_summary(self) -> dict:
+        """The physical reading: the stage structure's or the modal model's keys."""
+        out: dict = {}
         st = self.stage
         if st is not None:
             out["stage"] = {
@@ -332,6 +340,11 @@ class DataIdentification:
                 "delay_s": md["delay_s"],
                 "modes": md["modes"],
             }
+        return out
+
+    def _selection_summary(self) -> dict:
+        """How the structure was chosen, the per-band quality and the vector fit."""
+        out: dict = {}
         if self.choice is not None:
             out["selection"] = {
                 "chosen": self.choice.chosen.label,
@@ -355,6 +368,11 @@ class DataIdentification:
                 "heldout_error": vf.heldout,
                 "orders_tried": [list(o) for o in vf.orders],
             }
+        return out
+
+    def _extras_summary(self) -> dict:
+        """The uncertainty weight and the time-domain least squares (eq. 1)."""
+        out: dict = {}
         if self.weight is not None:
             out["weight"] = {
                 "order": self.weight.order,

@@ -279,43 +279,13 @@ def robust_report(
     >>> robust_report(P, ct.ss([], [], [], [[-2.0]]), [[1, 1], [1, 1]]).rs_margin
     0.0
     """
-    if not isinstance(P, GeneralizedPlant) and (nmeas is None or ncont is None):
-        if isinstance(K, ct.StateSpace | ct.TransferFunction):  # default counts from K's size
-            nmeas = K.ninputs if nmeas is None else nmeas
-            ncont = K.noutputs if ncont is None else ncont
-        else:
-            as_system(K, "K", allow_array=True)  # type check with a clear message first
-            kd = np.asarray(K, dtype=float)
-            nmeas = kd.shape[1] if nmeas is None else nmeas
-            ncont = kd.shape[0] if ncont is None else ncont
+    nmeas, ncont = _channel_counts(P, K, nmeas, ncont)
     pd = as_generalized_plant(P, nmeas, ncont)
     sys, nmeas, ncont = pd.sys, pd.nmeas, pd.ncont
     K, _ = as_controller(K, nmeas, ncont)
-    blk = pd.blk if blk is None else blk
-    if blk is None:
-        raise BlockStructureError("blk is required when P is a StateSpace")
-    bs = blk if isinstance(blk, BlockStructure) else BlockStructure.from_matlab(blk)
-    if bs.nblocks < 2:
-        raise BlockStructureError(
-            "blk needs at least one uncertainty block and the performance block (last)"
-        )
-    nz, nwi = pd.nz, pd.nw
-    if bs.m_shape != (nz, nwi):
-        raise BlockStructureError(
-            f"blk {bs.to_matlab().tolist()} needs {bs.m_shape[0]} error outputs and "
-            f"{bs.m_shape[1]} exogenous inputs, P has {nz} and {nwi}"
-        )
-    if omega is None:
-        omega = default_omega(sys, 200)
-    else:
-        omega = as_frequency_grid(omega, "omega")
-    if rng is None:
-        rng = np.random.default_rng(0)
-    elif not isinstance(rng, np.random.Generator):
-        raise RobustTypeError(
-            f"rng must be a numpy.random.Generator (numpy.random.default_rng(seed)), "
-            f"got {type(rng).__name__}"
-        )
+    bs = _block_structure(pd, blk)
+    omega = default_omega(sys, 200) if omega is None else as_frequency_grid(omega, "omega")
+    rng = _check_rng(rng)
 
     cl = lft(sys, K, nmeas, ncont)
     a_cl = ss_arrays(cl)[0]
@@ -362,12 +332,7 @@ def robust_report(
     mu_rs = float(mu_ex) if use_exact else mu_grid
     lower_rs, delta_rs = float(rs.lower[k_rs]), np.asarray(rs.delta[k_rs])
     if use_exact and lower:  # lower bound and worst perturbation at the grid-free peak itself
-        w1 = np.array([w_ex])
-        m1 = closed_loop_response(
-            freqresp_arrays(*ss_arrays(sys), w1), freqresp_arrays(*ss_arrays(K), w1), nmeas, ncont
-        )
-        r1 = mussv(m1[0, :nc_u, :nr_u], unc, rng=rng)
-        lower_rs, delta_rs = float(r1.lower), np.asarray(r1.delta)
+        lower_rs, delta_rs = _rs_lower_at(sys, K, nmeas, ncont, unc, w_ex, rng)
     return RobustReport(
         stable=stable,
         closed_loop_poles=poles,
@@ -392,3 +357,59 @@ def robust_report(
         omega_rs_exact=float(w_ex),
         rs_margin_exact=float(np.inf if mu_ex == 0 else 1.0 / mu_ex),
     )
+
+
+def _channel_counts(P, K, nmeas, ncont) -> tuple[int | None, int | None]:
+    """Measurement and control counts; for a StateSpace P, unset ones from K's size."""
+    if not isinstance(P, GeneralizedPlant) and (nmeas is None or ncont is None):
+        if isinstance(K, ct.StateSpace | ct.TransferFunction):  # default counts from K's size
+            nmeas = K.ninputs if nmeas is None else nmeas
+            ncont = K.noutputs if ncont is None else ncont
+        else:
+            as_system(K, "K", allow_array=True)  # type check with a clear message first
+            kd = np.asarray(K, dtype=float)
+            nmeas = kd.shape[1] if nmeas is None else nmeas
+            ncont = kd.shape[0] if ncont is None else ncont
+    return nmeas, ncont
+
+
+def _block_structure(pd: GeneralizedPlant, blk) -> BlockStructure:
+    """The block structure (``blk`` or the plant's), checked against the plant's channels."""
+    blk = pd.blk if blk is None else blk
+    if blk is None:
+        raise BlockStructureError("blk is required when P is a StateSpace")
+    bs = blk if isinstance(blk, BlockStructure) else BlockStructure.from_matlab(blk)
+    if bs.nblocks < 2:
+        raise BlockStructureError(
+            "blk needs at least one uncertainty block and the performance block (last)"
+        )
+    nz, nwi = pd.nz, pd.nw
+    if bs.m_shape != (nz, nwi):
+        raise BlockStructureError(
+            f"blk {bs.to_matlab().tolist()} needs {bs.m_shape[0]} error outputs and "
+            f"{bs.m_shape[1]} exogenous inputs, P has {nz} and {nwi}"
+        )
+    return bs
+
+
+def _check_rng(rng) -> np.random.Generator:
+    """The random generator of the lower-bound restarts (default ``default_rng(0)``)."""
+    if rng is None:
+        return np.random.default_rng(0)
+    if not isinstance(rng, np.random.Generator):
+        raise RobustTypeError(
+            f"rng must be a numpy.random.Generator (numpy.random.default_rng(seed)), "
+            f"got {type(rng).__name__}"
+        )
+    return rng
+
+
+def _rs_lower_at(sys, K, nmeas, ncont, unc, w_ex, rng) -> tuple[float, np.ndarray]:
+    """The μ_RS lower bound and its worst Δ at the single frequency ``w_ex`` (rad/s)."""
+    nc_u, nr_u = unc.m_shape
+    w1 = np.array([w_ex])
+    m1 = closed_loop_response(
+        freqresp_arrays(*ss_arrays(sys), w1), freqresp_arrays(*ss_arrays(K), w1), nmeas, ncont
+    )
+    r1 = mussv(m1[0, :nc_u, :nr_u], unc, rng=rng)
+    return float(r1.lower), np.asarray(r1.delta)

@@ -192,6 +192,7 @@ def _start(a, o) -> None:
 @njit(inline="always", fastmath=FAST_FP)
 def _run(a, i0, i1, step):
     # the loop of both entry points (inlined into each: one source, two compiled loops)
+    # one function: one loop, its carried state in locals (a call per sample would cost)
     s = a.settings[0]
     N, n_sub, adapt, delay = s["n_samples"], s["n_sub"], s["adapt"] != 0, s["delay"] != 0
     umax, emax, beta_c, Ts, q, Dk = s["u_max"], s["e_max"], s["beta_c"], s["Ts"], s["q"], s["D_k"]

@@ -242,69 +242,14 @@ def hinfsyn(
         defects = regularity_defects(*orig, ny, nu, balance)
         if defects and not regularize:
             raise defects[0]
-        cand = attempt = None
-        if defects and all(e.assumption.startswith("jw_zero") for e in defects):
-            # the imaginary-axis-zero tests are tolerance based: a nearly singular
-            # problem (e.g. a D-scale with a zero near s = 0) may still be solved
-            # directly; keep that answer if its bracket closes
-            try:
-                attempt = regular_solve(orig, orig, ny, nu, method, shift, balance, gamma_tol,
-                                        gmin, gmax, history, notes, check_jw=False)  # fmt: skip
-                if attempt.status == "optimal":
-                    cand = attempt
-                    notes.append(f"nearly singular ({defects[0]}): solved without regularising")
-            except (*NUMERIC_ERRORS, HinfAssumptionError):
-                pass
-        if defects and cand is None:
-            cand = regularized_solve(orig, ny, nu, defects, method, shift, balance, gamma_tol,
-                                     gmin, gmax, history, notes, diag)  # fmt: skip
-            if (
-                attempt is not None
-                and attempt.cert.stable
-                and (cand is None or attempt.level < cand.level)
-            ):
-                notes.append(
-                    f"kept the direct attempt (level {attempt.level:.6g}) over the "
-                    "regularised design"
-                )
-                cand = attempt
-            if cand is None:
-                cand = lmi_solve(orig, ny, nu, gmax, lmi_options, notes, strict=False)
-            if cand is None:
-                raise HinfNumericalError(
-                    f"singular problem ({defects[0]}): the epsilon-regularisation gave no "
-                    "certified controller and the LMI fallback is unavailable; "
-                    f"{' | '.join(notes[-2:])}"
-                )
-        elif cand is None:
+        if defects:
+            cand = _singular_solve(orig, ny, nu, defects, method, shift, balance, gamma_tol,
+                                   gmin, gmax, lmi_options, history, notes, diag)  # fmt: skip
+        else:
             cand = regular_solve(orig, orig, ny, nu, method, shift, balance, gamma_tol, gmin,
                                   gmax, history, notes)  # fmt: skip
-    if not cand.cert.stable:
-        raise HinfNumericalError(
-            f"controller at gamma = {cand.level:.6g} leaves the closed loop unstable "
-            f"(max Re pole {cand.cert.max_real_pole:.3g}); shift = {cand.shift:.3g}"
-        )
-    cert = certify_loop(orig, cand.kk, ny, nu, refine=True)
-    if cert.stable and cert.achieved > cand.level:
-        # the refined reading of the loop's peak is above the level: the level is the
-        # loop's norm (a gamma bounds the loop it is returned with)
-        if cert.achieved > cand.level * (1 + CERT_RTOL):
-            notes.append(
-                f"the loop's peak re-read accurately ({cert.achieved:.8g}) is above the level "
-                f"{cand.level:.8g} (AB13DD read {cand.cert.achieved:.8g}); gamma raised to it"
-            )
-        if cand.status == "optimal" and cert.achieved > cand.level * (1 + gamma_tol):
-            cand.status = "suboptimal"
-        cand.level = cert.achieved
-    if cert.stable:
-        cand.cert = cert
+    _certify(cand, orig, ny, nu, gamma_tol, notes)
     cl = cand.cert.arrays
-    if cand.cert.spread > 1e-6:
-        notes.append(
-            f"the returned loop is badly conditioned: its frequency response at the peak "
-            f"differs from the norm by {cand.cert.spread:.1e} (relative), so achieved is "
-            "only known to about that"
-        )
     diag.update(
         {
             "lower_bound": float(cand.bound),
@@ -332,6 +277,74 @@ def hinfsyn(
         status=cand.status,
         notes=tuple(notes),
     )
+
+
+def _singular_solve(orig, ny, nu, defects, method, shift, balance, gamma_tol, gmin, gmax,
+                    lmi_options, history, notes, diag):  # fmt: skip
+    """A problem failing a regularity test: direct attempt, epsilon-regularisation, LMI."""
+    cand = attempt = None
+    if all(e.assumption.startswith("jw_zero") for e in defects):
+        # the imaginary-axis-zero tests are tolerance based: a nearly singular
+        # problem (e.g. a D-scale with a zero near s = 0) may still be solved
+        # directly; keep that answer if its bracket closes
+        try:
+            attempt = regular_solve(orig, orig, ny, nu, method, shift, balance, gamma_tol,
+                                    gmin, gmax, history, notes, check_jw=False)  # fmt: skip
+            if attempt.status == "optimal":
+                cand = attempt
+                notes.append(f"nearly singular ({defects[0]}): solved without regularising")
+        except (*NUMERIC_ERRORS, HinfAssumptionError):
+            pass
+    if cand is None:
+        cand = regularized_solve(orig, ny, nu, defects, method, shift, balance, gamma_tol,
+                                 gmin, gmax, history, notes, diag)  # fmt: skip
+        if (
+            attempt is not None
+            and attempt.cert.stable
+            and (cand is None or attempt.level < cand.level)
+        ):
+            notes.append(
+                f"kept the direct attempt (level {attempt.level:.6g}) over the regularised design"
+            )
+            cand = attempt
+        if cand is None:
+            cand = lmi_solve(orig, ny, nu, gmax, lmi_options, notes, strict=False)
+        if cand is None:
+            raise HinfNumericalError(
+                f"singular problem ({defects[0]}): the epsilon-regularisation gave no "
+                "certified controller and the LMI fallback is unavailable; "
+                f"{' | '.join(notes[-2:])}"
+            )
+    return cand
+
+
+def _certify(cand, orig, ny, nu, gamma_tol: float, notes: list[str]) -> None:
+    """Refuse an unstable loop; re-read the loop's peak and raise the level to it if above."""
+    if not cand.cert.stable:
+        raise HinfNumericalError(
+            f"controller at gamma = {cand.level:.6g} leaves the closed loop unstable "
+            f"(max Re pole {cand.cert.max_real_pole:.3g}); shift = {cand.shift:.3g}"
+        )
+    cert = certify_loop(orig, cand.kk, ny, nu, refine=True)
+    if cert.stable and cert.achieved > cand.level:
+        # the refined reading of the loop's peak is above the level: the level is the
+        # loop's norm (a gamma bounds the loop it is returned with)
+        if cert.achieved > cand.level * (1 + CERT_RTOL):
+            notes.append(
+                f"the loop's peak re-read accurately ({cert.achieved:.8g}) is above the level "
+                f"{cand.level:.8g} (AB13DD read {cand.cert.achieved:.8g}); gamma raised to it"
+            )
+        if cand.status == "optimal" and cert.achieved > cand.level * (1 + gamma_tol):
+            cand.status = "suboptimal"
+        cand.level = cert.achieved
+    if cert.stable:
+        cand.cert = cert
+    if cand.cert.spread > 1e-6:
+        notes.append(
+            f"the returned loop is badly conditioned: its frequency response at the peak "
+            f"differs from the norm by {cand.cert.spread:.1e} (relative), so achieved is "
+            "only known to about that"
+        )
 
 
 def hinf_fixed_gamma(

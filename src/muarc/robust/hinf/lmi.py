@@ -463,6 +463,37 @@ def hinf_lmi_synthesis(
         if not (isinstance(gamma_max, int | float) and np.isfinite(gamma_max) and gamma_max > 0):
             raise MuarcInputError(f"gamma_max must be a finite float > 0, got {gamma_max!r}")
         gmax = float(gamma_max) * p.gscale
+    p, g_opt, r1, s1, st1 = _step1_passes(cp, p, solver, tol, gmax)
+    # rescale z so that the optimum is ~1: margins and tolerances are then relative
+    zs = 1.0 / max(g_opt, _GAMMA_FLOOR)
+    p.c1, p.d11, p.d12 = p.c1 * zs, p.d11 * zs, p.d12 * zs
+    # (R, S) -> (R / zs, S zs) under this scaling (congruence of the LMIs of Thm. 4.3);
+    # step 2 stays within a few times the size of the step-1 solution
+    rho = (
+        _RHO_FACTOR * max(1.0, np.abs(np.linalg.eigvalsh(r1)).max() / zs),
+        _RHO_FACTOR * max(1.0, np.abs(np.linalg.eigvalsh(s1)).max() * zs),
+    )
+    (ak, bk, ck, dk, g3, st3), st2 = _controller_search(cp, p, rho, solver, tol)
+    g3 = g3 / zs
+    ak, bk, ck, dk = _unscale(p, (ak, bk, ck, dk), d22, nmeas, ncont)
+    return LmiHinfSolution(
+        gamma=float(g_opt / p.gscale),
+        ak=ak,
+        bk=bk,
+        ck=ck,
+        dk=dk,
+        status=_worst(st1, st2, st3),
+        solver=solver,
+        time_s=time.perf_counter() - t0,
+        gamma_k=float(g3 / p.gscale),
+    )
+
+
+def _step1_passes(cp, p, solver, tol, gmax):
+    """Step 1 (the optimal gamma), repeated in recoordinated bases; the best pass is kept.
+
+    Returns ``(plant, gamma, R, S, status)`` of the best pass.
+    """
     g_opt, r1, s1, st1 = _step1(cp, p, solver, tol, gmax)
     # further passes in coordinates where eig(R) is compressed (wide-band problems: the
     # solve stops early when eig(R) spans many decades); the best optimum is kept
@@ -478,15 +509,14 @@ def hinf_lmi_synthesis(
         cur = (q, r2_)
         if g2 < g_opt:
             p, g_opt, r1, s1, st1 = q, g2, r2_, s2_, st2_
-    # rescale z so that the optimum is ~1: margins and tolerances are then relative
-    zs = 1.0 / max(g_opt, _GAMMA_FLOOR)
-    p.c1, p.d11, p.d12 = p.c1 * zs, p.d11 * zs, p.d12 * zs
-    # (R, S) -> (R / zs, S zs) under this scaling (congruence of the LMIs of Thm. 4.3);
-    # step 2 stays within a few times the size of the step-1 solution
-    rho = (
-        _RHO_FACTOR * max(1.0, np.abs(np.linalg.eigvalsh(r1)).max() / zs),
-        _RHO_FACTOR * max(1.0, np.abs(np.linalg.eigvalsh(s1)).max() * zs),
-    )
+    return p, g_opt, r1, s1, st1
+
+
+def _controller_search(cp, p, rho, solver, tol):
+    """Steps 2-3 at backed-off levels: the verified controller of the lowest level found.
+
+    Returns ``((ak, bk, ck, dk, gamma verified, status), status of its (R, S))``.
+    """
     best, last = None, None
     for backoff in _BACKOFFS:
         target = (1.0 + backoff) * (1.0 + 1e-3)
@@ -522,8 +552,12 @@ def hinf_lmi_synthesis(
             break
     if best is None:
         raise last
-    (ak, bk, ck, dk, g3, st3), st2 = best
-    g3 = g3 / zs
+    return best
+
+
+def _unscale(p, k, d22, nmeas: int, ncont: int):
+    """The controller of the original plant: scalings undone, then the D22 loop shift."""
+    ak, bk, ck, dk = k
     # undo scalings: u = su u~, y~ = sy y, s = w0 s~  (K(s) = su K~(s/w0) sy)
     ak, bk = ak * p.w0, bk @ p.sy * p.w0
     ck, dk = p.su @ ck, p.su @ dk @ p.sy
@@ -536,14 +570,4 @@ def hinf_lmi_synthesis(
         ak = ak - bk @ d22 @ ei @ ck
         bk = bk @ (np.eye(nmeas) - d22 @ ei @ dk)
         ck, dk = ei @ ck, ei @ dk
-    return LmiHinfSolution(
-        gamma=float(g_opt / p.gscale),
-        ak=ak,
-        bk=bk,
-        ck=ck,
-        dk=dk,
-        status=_worst(st1, st2, st3),
-        solver=solver,
-        time_s=time.perf_counter() - t0,
-        gamma_k=float(g3 / p.gscale),
-    )
+    return ak, bk, ck, dk

@@ -143,27 +143,7 @@ def gamma_search(
         return ok
 
     lo = max(float(lo), float(floor))
-    if gamma_max is not None:
-        hi = float(gamma_max)
-        if not test(hi):
-            raise HinfInfeasibleError(
-                f"gamma_max = {hi:.6g} infeasible ({name}): {reasons[hi]}", hi, reasons[hi]
-            )
-    else:
-        g = g_start if g_start is not None else (max(2.0 * lo, 1.0) if lo > 0 else 1.0)
-        g = max(g, 2.0 * lo) if lo > 0 else g
-        start = g
-        while not test(g):
-            lo = max(lo, g)
-            g *= 10.0
-            if g > max_up * start:
-                last = g / 10.0
-                raise HinfInfeasibleError(
-                    f"no feasible gamma up to {last:.3g} ({name}): {reasons[last]}",
-                    last,
-                    reasons[last],
-                )
-        hi = g
+    lo, hi = _feasible_start(test, reasons, lo, gamma_max, g_start, max_up, name)
     # walk down from a feasible hi until infeasible (or the lower bound)
     for _ in range(40):
         if lo > 0 and hi <= lo * walk:
@@ -188,6 +168,44 @@ def gamma_search(
             f"{name}: gamma reached the resolution floor {floor:.3g} (1e-9 x |P11|): "
             "the optimal gamma is 0 to working accuracy"
         )
+    hi, kk, info, cert = _verified_level(test, cache, p_orig, ny, nu, hi, gamma_tol, name, notes)
+    return SearchOutcome(hi, lo, kk, cert, info, name, history, notes)
+
+
+def _feasible_start(test, reasons, lo, gamma_max, g_start, max_up, name):
+    """A feasible upper level: ``gamma_max`` if it passes, else a walk up by tens.
+
+    Returns the raised lower bound and the feasible level ``(lo, hi)``.
+    """
+    if gamma_max is not None:
+        hi = float(gamma_max)
+        if not test(hi):
+            raise HinfInfeasibleError(
+                f"gamma_max = {hi:.6g} infeasible ({name}): {reasons[hi]}", hi, reasons[hi]
+            )
+    else:
+        g = g_start if g_start is not None else (max(2.0 * lo, 1.0) if lo > 0 else 1.0)
+        g = max(g, 2.0 * lo) if lo > 0 else g
+        start = g
+        while not test(g):
+            lo = max(lo, g)
+            g *= 10.0
+            if g > max_up * start:
+                last = g / 10.0
+                raise HinfInfeasibleError(
+                    f"no feasible gamma up to {last:.3g} ({name}): {reasons[last]}",
+                    last,
+                    reasons[last],
+                )
+        hi = g
+    return lo, hi
+
+
+def _verified_level(test, cache, p_orig, ny, nu, hi, gamma_tol, name, notes):
+    """The final certification; the level is raised while the loop does not reach it.
+
+    Returns ``(hi, kk, info, cert)`` of the kept controller.
+    """
     kk, info = cache[hi]
     cert = certify_loop(p_orig, kk, ny, nu)
     # final verification; raise the level if the loop does not reach it
@@ -207,4 +225,4 @@ def gamma_search(
                 f"level raised to {g:.6g} (loop {cert2.achieved:.6g})"
             )
             hi, kk, info, cert = g, kk2, info2, cert2
-    return SearchOutcome(hi, lo, kk, cert, info, name, history, notes)
+    return hi, kk, info, cert

@@ -325,18 +325,41 @@ def _section_identification(ctx: _Context) -> Section:
 
 def _section_design(ctx: _Context) -> Section:
     """§4.2: μ figures, D-K history, loop shapes, the design tables."""
+    figures = [*_mu_figures(ctx), *_loop_figures(ctx)]
+    d, pc = ctx.results["design"], ctx.results["paper_controller"]
+    dz = ctx.study.design.design
+    return Section(
+        "2. mu-synthesis (paper §4.2, Fig. 3, eqs. 19-20)",
+        paragraphs=[
+            "Nominal model G = G1·G2 from the identification; weights of eq. 19. The printed "
+            "weights are not normalised (nominal performance alone cannot go below 100), so the "
+            "performance channels are scaled by rho and rho is bisected for the best design "
+            f"whose robust-stability margin 1/mu_RS stays >= {d['rs_target']}.",
+            f"Chosen rho = {d['perf_scale']:.4g} (status: {_status(dz.status)}); D-K "
+            f"controller of order {d['full_order']} reduced to {d['order']} states; the margin "
+            f"was re-checked after the reduction ({d['rs_margin']:.3f} on the identified "
+            f"G1·G2). On eq. 7's printed G1·G2 the same controller has margin "
+            f"{d['rs_margin_on_paper_model']:.3f}; with the data-driven weight "
+            f"{d['rs_margin_with_data_weight']:.3f}. Closed loop with the full twin "
+            f"linearisation: {'stable' if d['stable_on_twin'] else 'UNSTABLE'}.",
+            f"The printed controller (eq. 20), printed weights: margin "
+            f"{pc['rs_margin_on_paper_model']:.3f} on eq. 7's printed G1·G2 and "
+            f"{pc['rs_margin']:.3f} on the identified G1·G2 (mu_RS = {pc['mu_rs']:.3f} at "
+            f"{pc['omega_rs']:.0f} rad/s); the paper reports {pc['published_rs_margin']}.",
+        ],
+        tables=_design_tables(ctx),
+        figures=figures,
+    )
+
+
+def _mu_figures(ctx: _Context) -> list[Figure]:
+    """The μ curves: robust stability of both controllers, then NP / RP of the design."""
     from muarc.report import figures as fig
-    from muarc.report import loopfigures as loopfig
 
     folder = ctx.folder
-    results = ctx.results
-    twin = ctx.twin
-    ident = ctx.study.ident
+    d = ctx.results["design"]
     ds = ctx.study.design
-    idr = ident.raw
     dz = ds.design
-    d = results["design"]
-    pc = results["paper_controller"]
     rep = ds.final.report
     pk, pkp = ds.paper_K.report, ds.paper_K_on_paper_G.report
     p3 = fig.plot_mu(
@@ -360,6 +383,30 @@ def _section_design(ctx: _Context) -> Section:
         floor=(f"NP floor 100·rho = {floor:.3g} (printed weights, eq. 19)", floor),
         title=f"Robust and nominal performance of the design (rho = {dz.rho:.3g})",
     )
+    return [
+        Figure(
+            p3.name,
+            "mu of the uncertainty channel (log axis): the design and the printed "
+            "controller, with mu = 1 and the RS target 1/1.13 marked.",
+        ),
+        Figure(
+            p3b.name,
+            "Robust (RP) and nominal (NP) performance of the design (log axis): both "
+            "sit on the floor 100·rho set by the printed weights, far above mu = 1.",
+        ),
+    ]
+
+
+def _loop_figures(ctx: _Context) -> list[Figure]:
+    """The D-K iteration history and the loop shapes with the fitted plant."""
+    from muarc.report import figures as fig
+    from muarc.report import loopfigures as loopfig
+
+    folder = ctx.folder
+    d = ctx.results["design"]
+    dz = ctx.study.design.design
+    idr = ctx.study.ident.raw
+    floor = 100.0 * dz.rho  # |wu(0) wd(0)| = 100: nominal performance floor (eq. 19), scaled
     p4 = fig.plot_dk_history(
         folder / "fig_dk.png",
         [
@@ -377,13 +424,29 @@ def _section_design(ctx: _Context) -> Section:
     p5 = loopfig.plot_loop(
         folder / "fig_bode.png",
         wb,
-        {"P fitted (G1 G2 G3)": P_fit, "P twin linearisation": _resp(twin.linearize(), wb)},
+        {"P fitted (G1 G2 G3)": P_fit, "P twin linearisation": _resp(ctx.twin.linearize(), wb)},
         {"K designed": _resp(dz.K, wb), "K printed, eq. 20": _resp(paper.K_paper(), wb)},
         plant=P_fit,
         wunc=_resp(paper.weights()["wunc"], wb),
         rs_target=float(d["rs_target"]),
         title="Loop with the fitted plant: margins, S, and T against 1/|wunc|",
     )
+    return [
+        Figure(p4.name, "Peak mu and gamma per D-K iteration, with the floor 100·rho."),
+        Figure(
+            p5.name,
+            "Plant, controllers, loop gain with phase and gain margins, sensitivity S "
+            "and complementary sensitivity T against 1/|wunc| (robust stability "
+            "needs |T| < 1/|wunc|).",
+        ),
+    ]
+
+
+def _design_tables(ctx: _Context) -> list[Table]:
+    """The design summary, the performance-scale search and the design variants."""
+    d, pc = ctx.results["design"], ctx.results["paper_controller"]
+    ds = ctx.study.design
+    dz = ds.design
     rho_rows = [
         [
             _f(t.rho, 4),
@@ -395,73 +458,34 @@ def _section_design(ctx: _Context) -> Section:
         ]
         for t in dz.rho_history
     ]
-    return Section(
-        "2. mu-synthesis (paper §4.2, Fig. 3, eqs. 19-20)",
-        paragraphs=[
-            "Nominal model G = G1·G2 from the identification; weights of eq. 19. The printed "
-            "weights are not normalised (nominal performance alone cannot go below 100), so the "
-            "performance channels are scaled by rho and rho is bisected for the best design "
-            f"whose robust-stability margin 1/mu_RS stays >= {d['rs_target']}.",
-            f"Chosen rho = {d['perf_scale']:.4g} (status: {_status(dz.status)}); D-K "
-            f"controller of order {d['full_order']} reduced to {d['order']} states; the margin "
-            f"was re-checked after the reduction ({d['rs_margin']:.3f} on the identified "
-            f"G1·G2). On eq. 7's printed G1·G2 the same controller has margin "
-            f"{d['rs_margin_on_paper_model']:.3f}; with the data-driven weight "
-            f"{d['rs_margin_with_data_weight']:.3f}. Closed loop with the full twin "
-            f"linearisation: {'stable' if d['stable_on_twin'] else 'UNSTABLE'}.",
-            f"The printed controller (eq. 20), printed weights: margin "
-            f"{pc['rs_margin_on_paper_model']:.3f} on eq. 7's printed G1·G2 and "
-            f"{pc['rs_margin']:.3f} on the identified G1·G2 (mu_RS = {pc['mu_rs']:.3f} at "
-            f"{pc['omega_rs']:.0f} rad/s); the paper reports {pc['published_rs_margin']}.",
-        ],
-        tables=[
-            Table(
-                "Design summary (identified G1·G2 unless stated)",
-                ["quantity", "mu design", "printed K (eq. 20)"],
+    return [
+        Table(
+            "Design summary (identified G1·G2 unless stated)",
+            ["quantity", "mu design", "printed K (eq. 20)"],
+            [
+                ["mu_RS (peak)", _f(d["mu_rs"]), _f(pc["mu_rs"])],
+                ["RS margin 1/mu_RS", _f(d["rs_margin"]), _f(pc["rs_margin"])],
                 [
-                    ["mu_RS (peak)", _f(d["mu_rs"]), _f(pc["mu_rs"])],
-                    ["RS margin 1/mu_RS", _f(d["rs_margin"]), _f(pc["rs_margin"])],
-                    [
-                        "RS margin on eq. 7's printed G1·G2",
-                        _f(d["rs_margin_on_paper_model"]),
-                        _f(pc["rs_margin_on_paper_model"]),
-                    ],
-                    [
-                        "mu_NP (rho-scaled for the design)",
-                        _f(d["mu_np"], 4),
-                        _f(pc["mu_np"], 4),
-                    ],
-                    ["mu_RP (rho-scaled)", _f(d["mu_rp"], 4), "n/a"],
-                    ["order", str(d["order"]), "9"],
+                    "RS margin on eq. 7's printed G1·G2",
+                    _f(d["rs_margin_on_paper_model"]),
+                    _f(pc["rs_margin_on_paper_model"]),
                 ],
-            ),
-            Table(
-                "Performance-scale search",
-                ["rho", "RS margin", "mu_RS", "mu_NP", "meets target", "order"],
-                rho_rows,
-            ),
-            _variants_table(ds.variants),
-        ],
-        figures=[
-            Figure(
-                p3.name,
-                "mu of the uncertainty channel (log axis): the design and the printed "
-                "controller, with mu = 1 and the RS target 1/1.13 marked.",
-            ),
-            Figure(
-                p3b.name,
-                "Robust (RP) and nominal (NP) performance of the design (log axis): both "
-                "sit on the floor 100·rho set by the printed weights, far above mu = 1.",
-            ),
-            Figure(p4.name, "Peak mu and gamma per D-K iteration, with the floor 100·rho."),
-            Figure(
-                p5.name,
-                "Plant, controllers, loop gain with phase and gain margins, sensitivity S "
-                "and complementary sensitivity T against 1/|wunc| (robust stability "
-                "needs |T| < 1/|wunc|).",
-            ),
-        ],
-    )
+                [
+                    "mu_NP (rho-scaled for the design)",
+                    _f(d["mu_np"], 4),
+                    _f(pc["mu_np"], 4),
+                ],
+                ["mu_RP (rho-scaled)", _f(d["mu_rp"], 4), "n/a"],
+                ["order", str(d["order"]), "9"],
+            ],
+        ),
+        Table(
+            "Performance-scale search",
+            ["rho", "RS margin", "mu_RS", "mu_NP", "meets target", "order"],
+            rho_rows,
+        ),
+        _variants_table(ds.variants),
+    ]
 
 
 def _section_timing(ctx: _Context) -> Section:

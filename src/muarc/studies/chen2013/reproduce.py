@@ -177,11 +177,7 @@ def _step_identification(cfg: ReproduceConfig, twin: DigitalTwin, prog: Progress
 
 
 def _step_design(cfg: ReproduceConfig, ident: IdentStep, prog: Progress) -> DesignStep:
-    from muarc.studies.chen2013.design import (
-        MuDesignError,
-        analyse_controller,
-        design_mu_controller,
-    )
+    from muarc.studies.chen2013.design import analyse_controller, design_mu_controller
 
     d = cfg.design
     idr = ident.raw
@@ -210,12 +206,40 @@ def _step_design(cfg: ReproduceConfig, ident: IdentStep, prog: Progress) -> Desi
     design = design_mu_controller(G=G, weights=weights, progress=_cb, **common)
     if design.status != "ok":
         prog.info(f"design status: {design.status}")
+    variants = _design_variants(d.use_data_weight, G, weights, idr.weight.tf, common, prog)
+    # robust_report refines the grid around lightly damped closed-loop poles, so the
+    # curves show the narrow RS peak of G3's modes near 1330 rad/s
+    final = analyse_controller(design.K, G=G, weights=weights, omega=omega, perf_scale=design.rho)
+    data_weights = {**paper.weights(), "wunc": idr.weight.tf}
+    comparison = _step_comparison(design, G, weights, idr.stage, prog)
+    return DesignStep(
+        design=design,
+        final=final,
+        # the printed controller of eq. 20 on the identified problem and on eq. 7's model
+        paper_K=analyse_controller(paper.K_paper(), G=G, weights=paper.weights(), omega=omega),
+        paper_K_on_paper_G=analyse_controller(paper.K_paper(), omega=omega),
+        design_on_paper_G=analyse_controller(design.K, omega=omega, perf_scale=design.rho),
+        design_data_weight=analyse_controller(design.K, G=G, weights=data_weights, omega=omega),
+        variants=variants,
+        omega=omega,
+        rs_target=float(d.rs_target),
+        weight="data-driven" if d.use_data_weight else "paper eq. 19",
+        comparison=comparison,
+    )
+
+
+def _design_variants(
+    use_data_weight: bool, G: Any, weights: dict, wunc_data: Any, common: dict, prog: Progress
+) -> tuple[DesignVariant, ...]:
+    """The same design on eq. 7's printed G1 G2 and with the other uncertainty weight."""
+    from muarc.studies.chen2013.design import MuDesignError, design_mu_controller
+
     # for comparison: the same design on the paper's printed G1 G2, and with the
     # other uncertainty weight (data-driven vs the paper's 2 (G3 - 1))
-    other_w = paper.weights() if d.use_data_weight else {**weights, "wunc": idr.weight.tf}
+    other_w = paper.weights() if use_data_weight else {**weights, "wunc": wunc_data}
     cases = {
         "paper_model": (None, paper.weights()),
-        "paper_weight" if d.use_data_weight else "data_weight": (G, other_w),
+        "paper_weight" if use_data_weight else "data_weight": (G, other_w),
     }
     variants = []
     for name, (g_v, w_v) in cases.items():
@@ -239,25 +263,7 @@ def _step_design(cfg: ReproduceConfig, ident: IdentStep, prog: Progress) -> Desi
             f"variant {name}: rho {alt.rho:.4g}, RS margin {alt.rs_margin:.3f}, "
             f"status {alt.status}"
         )
-    # robust_report refines the grid around lightly damped closed-loop poles, so the
-    # curves show the narrow RS peak of G3's modes near 1330 rad/s
-    final = analyse_controller(design.K, G=G, weights=weights, omega=omega, perf_scale=design.rho)
-    data_weights = {**paper.weights(), "wunc": idr.weight.tf}
-    comparison = _step_comparison(design, G, weights, idr.stage, prog)
-    return DesignStep(
-        design=design,
-        final=final,
-        # the printed controller of eq. 20 on the identified problem and on eq. 7's model
-        paper_K=analyse_controller(paper.K_paper(), G=G, weights=paper.weights(), omega=omega),
-        paper_K_on_paper_G=analyse_controller(paper.K_paper(), omega=omega),
-        design_on_paper_G=analyse_controller(design.K, omega=omega, perf_scale=design.rho),
-        design_data_weight=analyse_controller(design.K, G=G, weights=data_weights, omega=omega),
-        variants=tuple(variants),
-        omega=omega,
-        rs_target=float(d.rs_target),
-        weight="data-driven" if d.use_data_weight else "paper eq. 19",
-        comparison=comparison,
-    )
+    return tuple(variants)
 
 
 def _step_comparison(design: Any, G: Any, weights: Any, stage: Any, prog: Progress) -> Any:

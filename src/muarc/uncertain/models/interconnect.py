@@ -86,6 +86,27 @@ def interconnect(
     >>> [round(float(p.real), 6) for p in T.nominal.poles()]
     [-3.0]
     """
+    parts = _coerce_all(systems)
+    in_labels = [lab for p in parts for lab in p.input_labels]
+    out_labels = [lab for p in parts for lab in p.output_labels]
+    if connections is None:
+        Q, driven = _implicit_wiring(in_labels, out_labels)
+    else:
+        Q, driven = _explicit_wiring(connections, in_labels, out_labels)
+    R, ext_in = _external_inputs(inplist, in_labels, driven)
+    if not driven.all():
+        missing = sorted({in_labels[i] for i in np.flatnonzero(~driven)})
+        raise UncertainDimensionError(
+            f"system inputs {missing} have no source: connect them or list them in inplist"
+        )
+    S, ext_out = _external_outputs(outlist, out_labels)
+    both = append([p._r for p in parts])
+    r = connect(both, Q, R, S, np.zeros((S.shape[0], R.shape[1])))
+    return USS(r, tuple(b for p in parts for b in p._blocks), inputs=ext_in, outputs=ext_out)
+
+
+def _coerce_all(systems: Sequence[Any]) -> list[USS]:
+    """Each system as a USS (an LTI system with no uncertainty as it is)."""
     if isinstance(systems, str | bytes) or not isinstance(systems, Sequence) or not systems:
         raise UncertainTypeError("systems: expected a non-empty list of systems")
     parts = []
@@ -96,49 +117,72 @@ def interconnect(
                 f"systems[{i}]: expected an uncertain or LTI system, found {type(s).__name__}"
             )
         parts.append(u)
-    in_labels = [lab for p in parts for lab in p.input_labels]
-    out_labels = [lab for p in parts for lab in p.output_labels]
-    nu_all, ny_all = len(in_labels), len(out_labels)
-    Q = np.zeros((nu_all, ny_all))
-    driven = np.zeros(nu_all, dtype=bool)
+    return parts
 
-    def sources(name: str, what: str) -> tuple[float, list[int]]:
-        sign, nm = _signed(name, what)
-        idx = _match(nm, out_labels)
-        if not idx:
-            raise UncertainDimensionError(f"{what}: no system output is named {nm!r}")
-        return sign, idx
 
-    if connections is None:
-        for i, lab in enumerate(in_labels):
-            src = [j for j, o in enumerate(out_labels) if o == lab]
-            if len(src) > 1:
+def _sources(name: str, what: str, out_labels: Sequence[str]) -> tuple[float, list[int]]:
+    """The sign and the output channels of a (possibly ``-``-prefixed) source name."""
+    sign, nm = _signed(name, what)
+    idx = _match(nm, out_labels)
+    if not idx:
+        raise UncertainDimensionError(f"{what}: no system output is named {nm!r}")
+    return sign, idx
+
+
+def _implicit_wiring(in_labels: list[str], out_labels: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Implicit mode: each input driven by the output of the same label.
+
+    Returns the connection matrix ``Q`` (inputs x outputs) and which inputs are driven.
+    """
+    Q = np.zeros((len(in_labels), len(out_labels)))
+    driven = np.zeros(len(in_labels), dtype=bool)
+    for i, lab in enumerate(in_labels):
+        src = [j for j, o in enumerate(out_labels) if o == lab]
+        if len(src) > 1:
+            raise UncertainDimensionError(
+                f"signal {lab!r} is the output of {len(src)} systems; connect explicitly"
+            )
+        if src:
+            Q[i, src[0]] = 1.0
+            driven[i] = True
+    return Q, driven
+
+
+def _explicit_wiring(
+    connections: Sequence[Sequence[str]], in_labels: list[str], out_labels: list[str]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Explicit mode: ``[destination, source, ...]`` rows, the sources summed with their signs.
+
+    Returns the connection matrix ``Q`` (inputs x outputs) and which inputs are driven.
+    """
+    Q = np.zeros((len(in_labels), len(out_labels)))
+    driven = np.zeros(len(in_labels), dtype=bool)
+    for row in connections:
+        if isinstance(row, str) or len(row) < 2:
+            raise UncertainTypeError(
+                f"connections: expected [destination, source, ...] rows, found {row!r}"
+            )
+        dsign, dname = _signed(row[0], "connections destination")
+        dest = _match(dname, in_labels)
+        if not dest:
+            raise UncertainDimensionError(f"connections: no system input is named {dname!r}")
+        for src in row[1:]:
+            sign, idx = _sources(src, "connections source", out_labels)
+            if len(idx) != len(dest):
                 raise UncertainDimensionError(
-                    f"signal {lab!r} is the output of {len(src)} systems; connect explicitly"
+                    f"connections: {dname!r} has {len(dest)} channels but {src!r} has {len(idx)}"
                 )
-            if src:
-                Q[i, src[0]] = 1.0
-                driven[i] = True
-    else:
-        for row in connections:
-            if isinstance(row, str) or len(row) < 2:
-                raise UncertainTypeError(
-                    f"connections: expected [destination, source, ...] rows, found {row!r}"
-                )
-            dsign, dname = _signed(row[0], "connections destination")
-            dest = _match(dname, in_labels)
-            if not dest:
-                raise UncertainDimensionError(f"connections: no system input is named {dname!r}")
-            for src in row[1:]:
-                sign, idx = sources(src, "connections source")
-                if len(idx) != len(dest):
-                    raise UncertainDimensionError(
-                        f"connections: {dname!r} has {len(dest)} channels but {src!r} "
-                        f"has {len(idx)}"
-                    )
-                for di, si in zip(dest, idx, strict=True):
-                    Q[di, si] += dsign * sign
-                    driven[di] = True
+            for di, si in zip(dest, idx, strict=True):
+                Q[di, si] += dsign * sign
+                driven[di] = True
+    return Q, driven
+
+
+def _external_inputs(
+    inplist: Sequence[str], in_labels: list[str], driven: np.ndarray
+) -> tuple[np.ndarray, list[str]]:
+    """The input matrix ``R`` of the external inputs and their labels; marks what they drive."""
+    nu_all = len(in_labels)
     ext_in: list[str] = []
     R_cols = []
     for name in inplist:
@@ -156,22 +200,23 @@ def interconnect(
             driven[members] = True
             R_cols.append(col)
             ext_in.append(lab)
-    if not driven.all():
-        missing = sorted({in_labels[i] for i in np.flatnonzero(~driven)})
-        raise UncertainDimensionError(
-            f"system inputs {missing} have no source: connect them or list them in inplist"
-        )
+    R = np.array(R_cols).T if R_cols else np.zeros((nu_all, 0))
+    return R, ext_in
+
+
+def _external_outputs(
+    outlist: Sequence[str], out_labels: list[str]
+) -> tuple[np.ndarray, list[str]]:
+    """The output matrix ``S`` of the external outputs and their labels."""
+    ny_all = len(out_labels)
     ext_out: list[str] = []
     S_rows = []
     for name in outlist:
-        sign, idx = sources(name, "outlist")
+        sign, idx = _sources(name, "outlist", out_labels)
         for j in idx:
             row = np.zeros(ny_all)
             row[j] = sign
             S_rows.append(row)
             ext_out.append(out_labels[j])
-    R = np.array(R_cols).T if R_cols else np.zeros((nu_all, 0))
     S = np.array(S_rows) if S_rows else np.zeros((0, ny_all))
-    both = append([p._r for p in parts])
-    r = connect(both, Q, R, S, np.zeros((S.shape[0], R.shape[1])))
-    return USS(r, tuple(b for p in parts for b in p._blocks), inputs=ext_in, outputs=ext_out)
+    return S, ext_out
