@@ -528,13 +528,6 @@ def _grid_problems(case, settings: dict, grid: dict) -> list[str]:
 def load_spec(source: str | Path | Mapping[str, Any]) -> CampaignSpec:
     """A campaign from a TOML file, a shipped campaign's name, or a dict.
 
-    Raises
-    ------
-    CampaignSpecError
-        Not a file nor a shipped name, invalid TOML, or any problem of
-        :func:`parse_spec`.
-
-
     Parameters
     ----------
     source : str, Path or mapping
@@ -547,7 +540,8 @@ def load_spec(source: str | Path | Mapping[str, Any]) -> CampaignSpec:
     Raises
     ------
     CampaignSpecError
-        Every problem of the campaign, one per line.
+        Not a file nor a shipped name, invalid TOML, or any problem of
+        :func:`parse_spec` (every problem of the campaign, one per line).
 
     Examples
     --------

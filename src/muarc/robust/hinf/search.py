@@ -76,12 +76,6 @@ def gamma_search(
     factor of the downward steps from a feasible ``gamma_max`` (a continuation
     that knows the answer is close below uses a small one).
 
-    Raises
-    ------
-    HinfInfeasibleError
-        ``gamma_max`` is not feasible, or nothing feasible up to ``max_up`` x start.
-
-
     Parameters
     ----------
     solve : callable
@@ -108,6 +102,11 @@ def gamma_search(
     Returns
     -------
     SearchOutcome
+
+    Raises
+    ------
+    HinfInfeasibleError
+        ``gamma_max`` is not feasible, or nothing feasible up to ``max_up`` x start.
 
     Examples
     --------
