@@ -37,7 +37,7 @@ def closed_loop() -> ct.StateSpace:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5, help="timing repeats for mussv")
+    ap.add_argument("--repeat", type=int, default=5, help="timing repeats of each mussv call")
     ap.add_argument("--n-jobs", type=int, default=-1, help="dkpy joblib workers")
     args = ap.parse_args()
     import dkpy
@@ -54,9 +54,12 @@ def main() -> None:
         t0 = time.perf_counter()
         r_up = mussv(stack, blk, lower=False)
         t_up.append(time.perf_counter() - t0)
-    t0 = time.perf_counter()
-    r_full = mussv(stack, blk)
-    t_full = time.perf_counter() - t0
+    t_def = []
+    for _ in range(args.repeat):
+        t0 = time.perf_counter()
+        r_full = mussv(stack, blk)
+        t_def.append(time.perf_counter() - t0)
+    t_full = min(t_def)
 
     rows = []
     for label, kw in (
@@ -95,14 +98,22 @@ def main() -> None:
         f"{'mussv upper (best of ' + str(args.repeat) + ')':<28}{t_best:>12.4f}{1.0:>10.1f}"
         f"{'-':>16}{'-':>12}"
     )
-    print(f"{'mussv upper+lower':<28}{t_full:>12.4f}{t_full / t_best:>10.1f}{'-':>16}{'-':>12}")
+    print(
+        f"{'mussv upper+lower (best)':<28}{t_full:>12.4f}{t_full / t_best:>10.1f}{'-':>16}"
+        f"{'-':>12}"
+    )
     for label, t_dk, rel in rows:
         print(
             f"{label:<28}{t_dk:>12.4f}{t_dk / t_best:>10.1f}{np.max(rel):>16.2e}"
             f"{np.median(rel):>12.2e}"
         )
-    for label, _, rel in rows:
+    for label, t_dk, rel in rows:
         print(f"{label}: frequencies with rel diff > 1e-4: {int(np.sum(rel > 1e-4))}")
+        print(
+            f"{label} / mussv: {t_dk / t_best:.0f}x (upper), {t_dk / t_full:.0f}x (default "
+            f"call); medians of {args.repeat}: {t_dk / np.median(t_up):.0f}x, "
+            f"{t_dk / np.median(t_def):.0f}x"
+        )
     # arbitrate the worst frequencies with a tight LMI bisection (rtol 1e-8)
     from muarc.robust.mu.lmi import lmi_upper_bound
 

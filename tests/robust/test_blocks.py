@@ -101,3 +101,25 @@ def test_shape_check_message():
     bs.check_matrix_shape((5, 3, 3))
     with pytest.raises(BlockStructureError, match=r"needs M of shape .* = \(3, 3\)"):
         bs.check_matrix_shape((3, 4))
+
+
+def test_are_members_matches_is_member():
+    bs = BlockStructure.from_matlab([[2, 1], [2, 0], [-1, 0]])
+    good = bs.assemble_delta([np.array([[1.0], [2.0j]]), np.array(0.5j), np.array(-0.3)])
+    cases = [good]
+    for idx, val in (((4, 3), 0.3j), ((0, 3), 1.0), ((2, 1), 0.6j), ((4, 0), 1e-3)):
+        bad = good.copy()
+        bad[idx] = val  # complex real block, off-block entries, unequal scalar diagonal
+        cases.append(bad)
+    near = good.copy()
+    near[0, 3] = 1e-12  # within the default atol
+    cases.append(near)
+    stack = np.array(cases)
+    want = [bs.is_member(d) for d in stack]
+    assert want == [True, False, False, False, False, True]
+    assert bs.are_members(stack).tolist() == want
+    # one tolerance per matrix: loose enough for the off-block 1e-3 only in the last one
+    atol = np.array([1e-9, 1e-9, 1e-9, 1e-9, 1e-2, 1e-9])
+    assert bs.are_members(stack, atol).tolist() == [True, False, False, False, True, True]
+    assert bs.are_members(stack[:, :4]).tolist() == [False] * 6  # wrong shape
+    assert bs.are_members(good).tolist() == []  # 2-D: not a stack

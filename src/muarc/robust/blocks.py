@@ -289,15 +289,48 @@ class BlockStructure:
         delta = np.asarray(delta)
         if delta.shape != self.delta_shape:
             return False
+        return bool(self.are_members(delta[None], atol)[0])
+
+    def are_members(self, deltas: np.ndarray, atol: float | np.ndarray = 1e-9) -> np.ndarray:
+        """Batched :meth:`is_member`: which Δ of a stack (N, Σr, Σc) have this structure.
+
+        Parameters
+        ----------
+        deltas : ndarray
+            Stack of perturbations, shape (N, Σr, Σc).
+        atol : float or ndarray
+            Absolute tolerance (scalar or one per matrix, shape (N,)), applied as
+            ``max(1, max|Δ|)·atol`` to the off-block entries, the spread of a
+            scalar block's diagonal and the imaginary part of a real scalar.
+
+        Returns
+        -------
+        ndarray of bool, shape (N,)
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> bs = BlockStructure.from_matlab([[-1, 0], [1, 1]])
+        >>> D = np.array([np.diag([0.5, 2j]), np.diag([0.5j, 2.0])])
+        >>> bs.are_members(D).tolist()  # the real scalar of the second Δ is imaginary
+        [True, False]
+        """
+        deltas = np.asarray(deltas)
+        if deltas.ndim != 3 or deltas.shape[1:] != self.delta_shape:
+            return np.zeros(deltas.shape[0] if deltas.ndim == 3 else 0, dtype=bool)
+        nd = deltas.shape[0]
+        big = np.max(np.abs(deltas), axis=(1, 2), initial=0.0)
+        scale = np.maximum(1.0, big) * np.broadcast_to(np.asarray(atol, dtype=float), (nd,))
         mask = np.zeros(self.delta_shape, dtype=bool)
-        scale = max(1.0, float(np.max(np.abs(delta)))) * atol
+        ok = np.ones(nd, dtype=bool)
         for b, si, so in zip(self.blocks, self.in_slices, self.out_slices, strict=True):
             mask[si, so] = True
-            part = delta[si, so]
             if b.is_scalar:
-                s0 = part[0, 0]
-                if np.max(np.abs(part - s0 * np.eye(b.rows))) > scale:
-                    return False
-                if b.is_real and abs(np.imag(s0)) > scale:
-                    return False
-        return bool(np.max(np.abs(np.where(mask, 0, delta)), initial=0.0) <= scale)
+                part = deltas[:, si, so]
+                s0 = part[:, 0, 0]
+                dev = np.abs(part - s0[:, None, None] * np.eye(b.rows))
+                ok &= np.max(dev, axis=(1, 2)) <= scale
+                if b.is_real:
+                    ok &= np.abs(np.imag(s0)) <= scale
+        off = np.max(np.abs(np.where(mask, 0, deltas)), axis=(1, 2), initial=0.0)
+        return ok & (off <= scale)

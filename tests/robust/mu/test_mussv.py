@@ -285,7 +285,8 @@ def test_valid_omega_forms_accepted():
     frd = ct.frd(np.moveaxis(M, 0, -1), [1.0, 2.0, 3.0])
     assert mussv(frd, [[1, 1], [1, 1]], omega=[1.0, 2.0, 3.0]).omega.tolist() == [1, 2, 3]
     rr = mussv(M[0], [[1, 1], [1, 1]], restarts=np.int64(0), rng=np.random.default_rng(1))
-    assert 0 < rr.lower <= rr.upper
+    assert 0 < rr.lower
+    assert_lower_within_upper(M[0], rr)  # two blocks: μ = upper, equal to rounding
 
 
 @pytest.mark.parametrize("scale", [1e-200, 1e-8, 1e8, 1e200])
@@ -306,3 +307,85 @@ def test_complex_bounds_scale_invariant(blk, scale):
         assert np.linalg.norm(D, 2) == pytest.approx(scale / rs.lower[i], rel=1e-9)
         smin = np.linalg.svd(np.eye(bs.m_shape[0]) - (scale * M[i]) @ rs.delta[i])[1][-1]
         assert smin < 1e-9
+
+
+# ---------------------------------------------------------------- two blocks: Newton search
+TWO_BLOCKS = [[[1, 1], [2, 2]], [[1, 1], [1, 1]], [[2, 1], [1, 2]], [[1, 2], [3, 1]]]
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.sampled_from(TWO_BLOCKS), st.integers(0, 2**31 - 1), st.floats(-3.0, 3.0))
+def test_two_block_newton_matches_golden_section(blk, seed, log_tilt):
+    # the exact minimum over the one free log d, against the golden section it replaced
+    # (interval 1e-6 in log d): never above it by more than rounding, below it by at
+    # most the golden section's own error (slope ≤ 1 times half its interval)
+    from muarc.robust.mu.upper import _golden_two_blocks, complex_upper_bound, osborne_log_scales
+
+    bs = BlockStructure.from_matlab(blk)
+    n, m = bs.m_shape
+    rng = np.random.default_rng(seed)
+    M = crandn(rng, 8, n, m)
+    M[:, bs.out_slices[0], :] *= np.exp(log_tilt)  # badly scaled: Osborne far from optimal
+    M /= np.linalg.norm(M, 2, axis=(1, 2))[:, None, None]
+    r = complex_upper_bound(M, bs)
+    _, ref, _ = _golden_two_blocks(M, bs, osborne_log_scales(M, bs)[:, 0], 1e-6)
+    assert r.method == "newton" and r.converged.all()
+    assert np.all(r.upper <= ref * (1 + 1e-12))
+    assert np.all(r.upper >= ref * (1 - 1e-6))
+    # the certificate: σ̄(D_l M D_r⁻¹) at the returned scalings, evaluated independently
+    sig = np.linalg.norm(r.D_left @ M @ np.linalg.inv(r.D_right), 2, axis=(1, 2))
+    np.testing.assert_allclose(r.upper, sig, rtol=1e-13)
+    v = np.linalg.svd(r.D_left @ M @ np.linalg.inv(r.D_right))[2][:, 0].conj()
+    b = (np.linalg.inv(r.D_right) @ v[..., None])[..., 0]  # D_r⁻¹ v, up to a phase
+    cos = np.abs(np.einsum("wi,wi->w", b.conj(), r.input_vector))
+    cos /= np.linalg.norm(b, axis=1) * np.linalg.norm(r.input_vector, axis=1)
+    np.testing.assert_allclose(cos, 1.0, atol=1e-6)  # a start vector: no rounding claim
+
+
+@pytest.mark.parametrize("offset", [-6.0, -1.0, 0.3, 2.0, 9.0])
+def test_two_block_newton_finds_a_kink_exactly(offset):
+    # σ(D M D⁻¹) = {p d, q/d, r} (unitarily rotated): the minimum √(pq) is a kink where
+    # the two top singular values cross; the golden section stops ~1e-7 above it
+    from muarc.robust.mu.upper import _newton_two_blocks
+
+    bs = BlockStructure.from_matlab([[1, 1], [2, 2]])
+    p, q, r = 3.0, 0.2, 0.5
+    M = np.array([[0, p, 0], [q, 0, 0], [0, 0, r]], dtype=complex)
+    rng = np.random.default_rng(4)
+    ul, ur = np.eye(3, dtype=complex), np.eye(3, dtype=complex)
+    ul[1:, 1:], ur[1:, 1:] = random_unitary(rng, 2), random_unitary(rng, 2)
+    M = (ul @ M @ ur)[None]
+    s0 = np.array([0.5 * np.log(q / p) + offset])
+    x, phi, nit, conv, _ = _newton_two_blocks(M, bs, s0, 1e-6)
+    assert conv.all() and nit[0] <= 8
+    assert x[0] == pytest.approx(0.5 * np.log(q / p), abs=1e-10)
+    assert np.exp(phi[0]) == pytest.approx(np.sqrt(p * q), rel=1e-12)
+    res = mussv(M[0], [[1, 1], [2, 2]])
+    assert res.upper == pytest.approx(np.sqrt(p * q), rel=1e-12)
+    assert res.lower == pytest.approx(np.sqrt(p * q), rel=1e-12)
+
+
+def test_two_block_infimum_at_infinite_d_falls_back_to_golden_section():
+    # M block lower triangular: σ̄(D M D⁻¹) decreases to max(|m_11|, σ̄(M_22)) as d → ∞,
+    # no minimiser; the Newton search does not converge and the golden section finishes
+    rng = np.random.default_rng(5)
+    M = crandn(rng, 3, 3)
+    M[0, 1:] = 0.0
+    r = mussv(M, [[1, 1], [2, 2]])
+    assert r.upper_method == "newton+golden"
+    limit = max(abs(M[0, 0]), np.linalg.norm(M[1:, 1:], 2))
+    assert r.upper == pytest.approx(limit, rel=1e-9)
+    A = r.D_left @ M @ np.linalg.inv(r.D_right)
+    assert r.upper == pytest.approx(np.linalg.norm(A, 2), rel=1e-13)
+    assert_lower_within_upper(M, r)
+
+
+def test_two_block_default_call_closes_the_gap():
+    # two blocks: μ equals the D-scaled bound; the power iteration started from the
+    # upper bound's singular vector certifies it (the random restarts then are skipped)
+    rng = np.random.default_rng(6)
+    M = crandn(rng, 40, 3, 3)
+    r = mussv(M, [[1, 1], [2, 2]])
+    # (one of the 40 converges slowly: 2.8e-11 below after 100 iterations)
+    np.testing.assert_allclose(r.lower, r.upper, rtol=1e-9)
+    assert_lower_within_upper(M, r)

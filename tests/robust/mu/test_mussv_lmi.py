@@ -5,6 +5,8 @@ import warnings
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from muarc.robust.blocks import BlockStructure
 from muarc.robust.mu.mussv import mussv
@@ -151,3 +153,26 @@ def test_polish_reaches_singular_x_optimum():
     X0 = r.D_left[:, :2, :2].conj().transpose(0, 2, 1) @ r.D_left[:, :2, :2]
     assert np.linalg.cond(X0[0]) > 1e4
     assert np.all(np.linalg.eigvalsh(r.D_left) > 0) and np.all(r.d_scales > 0)
+
+
+@settings(max_examples=4, deadline=None)  # cvxpy: ~0.5 s per example
+@given(st.sampled_from([[[1, 1], [2, 2]], [[2, 1], [1, 2]], [[1, 2], [3, 1]]]),
+       st.integers(0, 2**31 - 1), st.floats(-3.0, 3.0))  # fmt: skip
+def test_two_block_newton_brackets_the_lmi_optimum_to_1e6(blk, seed, log_tilt):
+    # the two-block Newton search (an exact minimum over log d): the LMI is infeasible
+    # 1e-6 below its bound and feasible 1e-6 above (the solver's accuracy scale)
+    pytest.importorskip("cvxpy")
+    from muarc.robust.mu.lmi import lmi_feasible
+
+    bs = BlockStructure.from_matlab(blk)
+    n, m = bs.m_shape
+    rng = np.random.default_rng(seed)
+    M = crandn(rng, n, m)
+    M[bs.out_slices[0], :] *= np.exp(log_tilt)
+    M /= np.linalg.norm(M, 2)
+    r = mussv(M, blk, lower=False)
+    assert r.upper_method == "newton"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert not lmi_feasible(M, blk, r.upper * (1 - 1e-6))
+        assert lmi_feasible(M, blk, r.upper * (1 + 1e-6))

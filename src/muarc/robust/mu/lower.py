@@ -67,11 +67,19 @@ def _unit_blocks(bs: BlockStructure, a: np.ndarray, w: np.ndarray) -> list[np.nd
 
 
 def _certify(
-    M: np.ndarray, bs: BlockStructure, Delta: np.ndarray, real_only: bool
+    M: np.ndarray,
+    bs: BlockStructure,
+    Delta: np.ndarray,
+    real_only: bool,
+    nrm: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Return (value, Δ*) with value = |λ| and Δ* = Δ/λ (λ real if real_only)."""
+    """Return (value, Δ*) with value = |λ|/‖Δ‖ and Δ* = Δ/λ (λ real if real_only).
+
+    ``nrm`` is ‖Δ‖₂ when the caller knows it (computed by an SVD otherwise).
+    """
     lam = np.linalg.eigvals(M @ Delta)  # (N, n)
-    nrm = np.linalg.norm(Delta, 2, axis=(1, 2))
+    if nrm is None:
+        nrm = np.linalg.norm(Delta, 2, axis=(1, 2))
     if real_only:
         tol = 1e-9 * np.maximum(np.abs(lam), 1e-300)
         ok = np.abs(lam.imag) <= tol
@@ -90,6 +98,20 @@ def _certify(
     return value, dstar
 
 
+def _parts_norm(bs: BlockStructure, parts: list[np.ndarray]) -> np.ndarray:
+    """‖blockdiag(parts)‖₂ for the aligning blocks of :func:`_unit_blocks`.
+
+    The norm of a block-diagonal matrix is the largest block norm; a scalar block
+    has norm |q| and a full block w aᴴ/(‖w‖‖a‖) is rank one, so its 2-norm equals
+    its Frobenius norm (no SVD needed).
+    """
+    norms = [
+        np.abs(p) if b.is_scalar else np.sqrt(np.sum(np.abs(p) ** 2, axis=(1, 2)))
+        for b, p in zip(bs.blocks, parts, strict=True)
+    ]
+    return np.max(np.stack(norms), axis=0)
+
+
 def _phase_rotated(bs: BlockStructure, parts: list[np.ndarray], phase: np.ndarray) -> np.ndarray:
     rot = []
     for b, p in zip(bs.blocks, parts, strict=True):
@@ -102,6 +124,61 @@ def _phase_rotated(bs: BlockStructure, parts: list[np.ndarray], phase: np.ndarra
     return bs.assemble_delta(rot)
 
 
+def _power_rows(
+    Mr: np.ndarray,
+    bs: BlockStructure,
+    b: np.ndarray,
+    w: np.ndarray,
+    best: np.ndarray,
+    best_delta: np.ndarray,
+    rng: np.random.Generator,
+    max_iter: int,
+    tol: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Power iteration on the rows of Mr from (b, w), certified every 5 iterations.
+
+    Returns the best certified value and Δ* per row (starting from ``best``),
+    the iteration of the best and whether β reached its fixed point.
+    """
+    N, _, m = Mr.shape
+    mixed = bs.has_real
+    best, best_delta = best.copy(), best_delta.copy()
+    best_it = np.zeros(N, dtype=int)
+    beta_old = np.zeros(N)
+    conv = np.zeros(N, dtype=bool)
+    MH = Mr.conj().transpose(0, 2, 1)
+    phases = np.exp(1j * np.linspace(0, 2 * np.pi, 13)[:-1]) if mixed else np.ones(1)
+    for it in range(max_iter):
+        a = np.einsum("nij,nj->ni", Mr, b)
+        beta = np.linalg.norm(a, axis=1)
+        a /= np.maximum(beta, 1e-300)[:, None]
+        parts = _unit_blocks(bs, a, w)
+        z = np.einsum("nji,nj->ni", bs.assemble_delta(parts).conj(), w)  # z = Δᴴ w
+        w = np.einsum("nij,nj->ni", MH, z)
+        w /= np.maximum(np.linalg.norm(w, axis=1), 1e-300)[:, None]
+        parts = _unit_blocks(bs, a, w)
+        Delta = bs.assemble_delta(parts)
+        b = np.einsum("nij,nj->ni", Delta, a)  # b = Δ a
+        nb_ = np.linalg.norm(b, axis=1)
+        dead = nb_ < 1e-300
+        b[dead] = rng.standard_normal((int(dead.sum()), m))
+        b /= np.linalg.norm(b, axis=1, keepdims=True)
+        if it % 5 == 4 or it == max_iter - 1:
+            nrm = _parts_norm(bs, parts)  # a unit phase keeps the norm
+            for ph in phases:
+                D_ph = _phase_rotated(bs, parts, np.full(N, ph)) if mixed else Delta
+                val, dstar = _certify(Mr, bs, D_ph, real_only=mixed, nrm=nrm)
+                imp = val > best
+                best[imp] = val[imp]
+                best_delta[imp] = dstar[imp]
+                best_it[imp] = it + 1
+        conv = np.abs(beta - beta_old) <= tol * np.maximum(beta, 1e-300)
+        beta_old = beta
+        if conv.all() and it % 5 == 4:
+            break
+    return best, best_delta, best_it, conv
+
+
 def power_lower_bound(
     M: np.ndarray,
     bs: BlockStructure,
@@ -110,6 +187,7 @@ def power_lower_bound(
     max_iter: int = 100,
     tol: float = 1e-9,
     init_b: np.ndarray | None = None,
+    stop_at: np.ndarray | None = None,
 ) -> LowerResult:
     """Batched power-iteration lower bound for a stack M (nw, n, m).
 
@@ -122,7 +200,11 @@ def power_lower_bound(
     max_iter : iterations per restart.
     tol : relative change of β at which an iteration is considered converged.
     init_b : optional (nw, m) starting input vector (e.g. from the upper bound).
-
+    stop_at : optional (nw,) upper bounds of μ.  With ``init_b`` and a complex
+        structure, the iteration from ``init_b`` runs first, and the random
+        restarts only run where its certified bound is below
+        ``(1 - 1e-12)·stop_at`` (elsewhere μ is known to the rounding of the
+        bounds and no restart can raise the bound further).
 
     Returns
     -------
@@ -143,8 +225,7 @@ def power_lower_bound(
     M = np.asarray(M, dtype=complex)
     nw, n, m = M.shape
     R = restarts + (1 if init_b is not None else 0)
-    Mr = np.repeat(M, R, axis=0)  # (nw*R, n, m); restart index fastest
-    N = Mr.shape[0]
+    N = nw * R  # rows of the repeated stack; restart index fastest
     b = rng.standard_normal((N, m)) + 1j * rng.standard_normal((N, m))
     w = rng.standard_normal((N, m)) + 1j * rng.standard_normal((N, m))
     if init_b is not None:
@@ -152,46 +233,34 @@ def power_lower_bound(
         w[::R] = init_b
     b /= np.linalg.norm(b, axis=1, keepdims=True)
     w /= np.linalg.norm(w, axis=1, keepdims=True)
-    mixed = bs.has_real
     best = np.zeros(N)
     best_delta = np.zeros((N, *bs.delta_shape), dtype=complex)
     best_it = np.zeros(N, dtype=int)
-    beta_old = np.zeros(N)
     conv = np.zeros(N, dtype=bool)
-    MH = Mr.conj().transpose(0, 2, 1)
-    phases = np.exp(1j * np.linspace(0, 2 * np.pi, 13)[:-1]) if mixed else np.ones(1)
-    square = all(b.rows == b.cols for b in bs.blocks)
-    if square:
+    freq = np.repeat(np.arange(nw), R)
+    rows = np.arange(N)
+    if init_b is not None and stop_at is not None and R > 1 and not bs.has_real:
+        first = np.arange(nw) * R
+        out = _power_rows(M, bs, b[first], w[first], best[first], best_delta[first], rng,
+                          max_iter, tol)  # fmt: skip
+        best[first], best_delta[first], best_it[first], conv[first] = out
+        gap = best[first] < (1.0 - 1e-12) * np.asarray(stop_at, dtype=float)
+        rows = np.flatnonzero(gap[freq])
+    if all(b.rows == b.cols for b in bs.blocks) and rows.size:
         # Δ = I (scaled): certifies ρ(M) ≤ μ (complex) and ρ_R(M) ≤ μ (real blocks)
-        eye = np.broadcast_to(np.eye(n, dtype=complex), (N, n, n))
-        best, best_delta = _certify(Mr, bs, eye, real_only=mixed)
-    for it in range(max_iter):
-        a = np.einsum("nij,nj->ni", Mr, b)
-        beta = np.linalg.norm(a, axis=1)
-        a /= np.maximum(beta, 1e-300)[:, None]
-        parts = _unit_blocks(bs, a, w)
-        z = np.einsum("nji,nj->ni", bs.assemble_delta(parts).conj(), w)  # z = Δᴴ w
-        w = np.einsum("nij,nj->ni", MH, z)
-        w /= np.maximum(np.linalg.norm(w, axis=1), 1e-300)[:, None]
-        parts = _unit_blocks(bs, a, w)
-        Delta = bs.assemble_delta(parts)
-        b = np.einsum("nij,nj->ni", Delta, a)  # b = Δ a
-        nb_ = np.linalg.norm(b, axis=1)
-        dead = nb_ < 1e-300
-        b[dead] = rng.standard_normal((int(dead.sum()), m))
-        b /= np.linalg.norm(b, axis=1, keepdims=True)
-        if it % 5 == 4 or it == max_iter - 1:
-            for ph in phases:
-                D_ph = _phase_rotated(bs, parts, np.full(N, ph)) if mixed else Delta
-                val, dstar = _certify(Mr, bs, D_ph, real_only=mixed)
-                imp = val > best
-                best[imp] = val[imp]
-                best_delta[imp] = dstar[imp]
-                best_it[imp] = it + 1
-        conv = np.abs(beta - beta_old) <= tol * np.maximum(beta, 1e-300)
-        beta_old = beta
-        if conv.all() and it % 5 == 4:
-            break
+        fr = np.unique(freq[rows])
+        eye = np.broadcast_to(np.eye(n, dtype=complex), (fr.size, n, n))
+        v0, d0 = _certify(M[fr], bs, eye, real_only=bs.has_real, nrm=np.ones(fr.size))
+        pos = np.searchsorted(fr, freq[rows])
+        imp = v0[pos] > best[rows]
+        best[rows[imp]], best_delta[rows[imp]] = v0[pos][imp], d0[pos][imp]
+    if rows.size < N:  # the first stage ran: the random restarts where it left a gap
+        rows = rows[rows % R != 0]
+    if rows.size:
+        out = _power_rows(
+            M[freq[rows]], bs, b[rows], w[rows], best[rows], best_delta[rows], rng, max_iter, tol
+        )
+        best[rows], best_delta[rows], best_it[rows], conv[rows] = out
     best = best.reshape(nw, R)
     k = np.argmax(best, axis=1)
     sel = np.arange(nw) * R + k
@@ -458,12 +527,7 @@ def verify_lower(
     scale = 1.0 + np.linalg.norm(MD, 2, axis=(1, 2))
     with np.errstate(divide="ignore", invalid="ignore"):
         norm_ok = np.abs(nrm * lower - 1.0) <= rtol
-    member = np.array(
-        [
-            bs.is_member(d, atol=rtol * max(float(x), 1e-300))
-            for d, x in zip(delta, nrm, strict=True)
-        ]
-    )
+    member = bs.are_members(delta, atol=rtol * np.maximum(nrm, 1e-300))
     ok = norm_ok & member & (smin <= rtol * scale) & np.isfinite(lower)
     return ok | (lower == 0.0)
 
@@ -483,8 +547,10 @@ def lower_bound(
     The power iteration (:func:`power_lower_bound`), and with real blocks the
     search that closes the real loops (:func:`mixed_lower_bound`, levels around
     1/``upper``); the larger bound per frequency is kept, and a bound whose Δ
-    fails :func:`verify_lower` is dropped to 0.  The result never depends on the
-    upper bound's value other than through where the real search looks.
+    fails :func:`verify_lower` is dropped to 0.  The result depends on the upper
+    bound's value only through where the real search looks and, with ``init_b``
+    and complex blocks only, through skipping the random restarts where the bound
+    from ``init_b`` already equals ``upper`` to 1e-12 relative.
 
     Parameters
     ----------
@@ -494,7 +560,8 @@ def lower_bound(
     rng : numpy.random.Generator
         For the random restarts and directions.
     upper : ndarray, optional
-        Upper bounds (nw,) that centre the real-parameter scan (default σ̄(M)).
+        Upper bounds (nw,) that centre the real-parameter scan (default σ̄(M)) and
+        stop the power iteration early (see :func:`power_lower_bound`).
     restarts, max_iter : int
         Random restarts and iterations of the power iteration.
     init_b : ndarray, optional
@@ -515,7 +582,9 @@ def lower_bound(
     [2.0]
     """
     M = np.asarray(M, complex)
-    lo = power_lower_bound(M, bs, rng, restarts=restarts, max_iter=max_iter, init_b=init_b)
+    lo = power_lower_bound(
+        M, bs, rng, restarts=restarts, max_iter=max_iter, init_b=init_b, stop_at=upper
+    )
     val, delta = lo.lower, lo.delta
     if bs.has_real:
         up = np.linalg.norm(M, 2, axis=(1, 2)) if upper is None else np.asarray(upper, float)

@@ -62,7 +62,8 @@ class MussvResult:
         Frequencies (rad/s) from the FRD or the ``omega`` argument.
     blk : BlockStructure
     upper_method : str
-        "sigma_max", "golden", "bfgs_smoothed" or "dg_mixed".
+        "sigma_max", "newton" (two blocks; "newton+golden" where a golden-section
+        search finished some frequencies), "bfgs_smoothed" or "dg_mixed".
     upper_iterations, lower_iterations : ndarray (nw,) int
     upper_converged, lower_converged : ndarray (nw,) bool
     """
@@ -178,6 +179,24 @@ def _check_options(tol: Any, lower: Any, restarts: Any, lower_iter: Any, rng: An
         )
 
 
+def _power_start(Mn: np.ndarray, up: Any) -> np.ndarray:
+    """Start of the power iteration: the top right singular vector v of the scaled
+    matrix D_l M D_r⁻¹, mapped back (b = D_r⁻¹ v); taken from the upper-bound
+    solver where it kept it."""
+    b0 = getattr(up, "input_vector", None)
+    if b0 is not None and np.all(np.isfinite(b0)):
+        return b0
+    # (pinv: the polished D,G scalings may be nearly singular, see mu_dg_polish)
+    Dri = np.linalg.pinv(up.D_right)
+    A = up.D_left @ Mn @ Dri
+    _, _, Vh = np.linalg.svd(A)
+    fresh = (Dri @ Vh[:, 0, :].conj()[..., None])[..., 0]
+    if b0 is None:
+        return fresh
+    keep = np.all(np.isfinite(b0), axis=1)
+    return np.where(keep[:, None], b0, fresh)
+
+
 def mussv(
     M: Any,
     blk: Any,
@@ -214,8 +233,9 @@ def mussv(
     Each matrix is first divided by its largest singular value (μ(cM) = c μ(M)),
     so the bounds do not depend on the units of M: the bounds of s·M are s times
     those of M for any s > 0 representable in float64.
-    Complex structures: D-scaled upper bound (exact minimum for two blocks,
-    smoothed BFGS otherwise, both agreeing with the LMI to ~1e-6 relative);
+    Complex structures: D-scaled upper bound (exact minimum for two blocks by a
+    safeguarded Newton search, smoothed BFGS otherwise, both agreeing with the LMI
+    to ~1e-6 relative);
     power-iteration lower bound (Packard & Doyle 1993).  Structures with real
     blocks: D,G upper bound (Fan, Tits & Doyle 1991) of the one D,G engine
     (``mu_dg``, also used by the frequency sweeps of robstab/wcgain): started
@@ -267,13 +287,7 @@ def mussv(
     upper = up.upper * scale
     nw = stack.shape[0]
     if lower:
-        # start the power iteration from the top right singular vector of the
-        # scaled matrix, mapped back (b = D_r⁻¹ v)
-        # (pinv: the polished D,G scalings may be nearly singular, see mu_dg_polish)
-        Dri = np.linalg.pinv(up.D_right)
-        A = up.D_left @ Mn @ Dri
-        _, _, Vh = np.linalg.svd(A)
-        b0 = (Dri @ Vh[:, 0, :].conj()[..., None])[..., 0]
+        b0 = _power_start(Mn, up)
         lo = lower_bound(
             Mn, bs, rng, up.upper, restarts=int(restarts), max_iter=int(lower_iter), init_b=b0
         )

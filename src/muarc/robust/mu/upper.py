@@ -11,8 +11,11 @@ Algorithm (all frequencies at once, numpy batched linear algebra):
 1. Osborne balancing of the block-norm matrix (minimises the Frobenius norm of
    D_l M D_r⁻¹ over log d; a convex log-sum-exp problem) as initialisation.
 2. Two blocks with one scalar scaling each: log σ̄(e^X M e^{-X}) is convex in
-   X diagonal (Sezginer & Overton 1990), so a batched golden-section search on
-   the single free log d gives the exact minimum.
+   X diagonal (Sezginer & Overton 1990), so a safeguarded Newton search on the
+   single free log d (derivatives from the eigen-decomposition of AᴴA, a step
+   to the crossing of the top two singular values where they meet at a kink)
+   gives the exact minimum; a golden-section search takes over where it does
+   not converge (e.g. an infimum at d → 0 or ∞).
 3. Otherwise: BFGS on the smooth Schatten-p surrogate
    φ_p = log σ̄ + (1/2p) log Σ_j (σ_j/σ̄)^{2p}, with p continued upwards
    (φ_p − log σ̄ ≤ log(n)/2p); the smallest σ̄ met is returned.  Repeated
@@ -44,6 +47,9 @@ class ComplexUpperResult:
     iterations: np.ndarray  # (nw,) int
     converged: np.ndarray  # (nw,) bool
     method: str
+    # (nw, m) D_r⁻¹ v of the top right singular vector v of D_l M D_r⁻¹ (a start of the
+    # power iteration), NaN rows where not kept; None when the solver keeps none
+    input_vector: np.ndarray | None = None
 
 
 def _sigma_max(a: np.ndarray) -> np.ndarray:
@@ -90,7 +96,8 @@ def osborne_log_scales(M: np.ndarray, bs: BlockStructure, sweeps: int = 8) -> np
     B2 = B2 + floor[:, None, None]
     s = np.zeros((nw, nb))
     off = ~np.eye(nb, dtype=bool)
-    for _ in range(sweeps if nb > 1 else 0):
+    # two blocks: φ depends on s_0 − s_1 only, so one coordinate step is exact
+    for _ in range(sweeps if nb > 2 else nb - 1):
         for i in range(nb):
             w = off[i]
             num = np.sum(np.exp(2 * s[:, w]) * B2[:, w, i], axis=1)
@@ -281,6 +288,150 @@ def _golden_two_blocks(
     return s, val, np.full(M.shape[0], nit)
 
 
+def _two_block_models(
+    M: np.ndarray, mo: np.ndarray, mi: np.ndarray, x: np.ndarray
+) -> tuple[np.ndarray, ...]:
+    """Local models of φ(x) = log σ̄(e^{xE} M e^{−xF}) for the Newton search.
+
+    E = diag(mo), F = diag(mi) are the 0/1 masks of the first block.  With
+    H = AᴴA = V Λ Vᴴ (top eigenpair t, runner-up r) and A' = EA − AF:
+    H' = 2K − (FH + HF), K = AᴴEA, and in the eigenbasis (P = VᴴFV, K̃ = VᴴKV)
+    W = VᴴH'V = 2K̃ − P∘(λ_a + λ_b); λ_t' = W_tt and, by second-order
+    perturbation theory, λ_t'' = (VᴴH''V)_tt + 2 Σ_k |W_kt|² / (λ_t − λ_k) with
+    VᴴH''V = 4K̃ − 2(PK̃ + K̃P) − (PW + WP).  φ_j = ½ log λ_j, φ_j' = ½ λ_j'/λ_j.
+
+    Returns (φ_t, φ_t', φ_t'', φ_r, φ_r', top eigenvector v_t, right scaling).
+    """
+    e = np.exp(x)[:, None]
+    left = 1.0 + (e - 1.0) * mo[None, :]
+    right = 1.0 + (1.0 / e - 1.0) * mi[None, :]
+    A = left[:, :, None] * M * right[:, None, :]
+    lam, V = np.linalg.eigh(A.conj().transpose(0, 2, 1) @ A)
+    lam = np.maximum(lam, 1e-300)
+    AV = A @ V
+    EAV = AV * mo[None, :, None]
+    Kt = EAV.conj().transpose(0, 2, 1) @ EAV
+    P = (V.conj() * mi[None, :, None]).transpose(0, 2, 1) @ V
+    W = 2.0 * Kt - P * (lam[:, :, None] + lam[:, None, :])
+    t = -1
+    PK = np.einsum("ij,ij->i", P[:, t, :], Kt[:, :, t]).real
+    PW = np.einsum("ij,ij->i", P[:, t, :], W[:, :, t]).real
+    h2 = 4.0 * Kt[:, t, t].real - 4.0 * PK - 2.0 * PW
+    gap = lam[:, t, None] - lam[:, :t]
+    coup = np.abs(W[:, :t, t]) ** 2 / np.maximum(gap, 1e-15 * lam[:, t, None])
+    d1 = W[:, t, t].real / lam[:, t]
+    d2 = (h2 + 2.0 * coup.sum(axis=1)) / lam[:, t]
+    phi = 0.5 * np.log(lam)
+    g_r = 0.5 * W[:, t - 1, t - 1].real / lam[:, t - 1]
+    return phi[:, t], 0.5 * d1, 0.5 * (d2 - d1**2), phi[:, t - 1], g_r, V[:, :, t], right
+
+
+def _newton_two_blocks(
+    M: np.ndarray, bs: BlockStructure, s0: np.ndarray, tol: float, width: float = 15.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Minimum of the convex φ(x) = log σ̄(D M D⁻¹) over the single free log d.
+
+    Safeguarded Newton iteration from the Osborne scaling ``s0``, batched over the
+    frequencies still running.  Two local models are used (Sezginer & Overton 1990
+    for convexity): the quadratic model of the top branch φ_t (Newton step), and
+    the crossing of the linearised top two branches (the step to a kink where
+    σ_1 = σ_2); the shorter step in the descent direction is taken.  A bracket
+    [lo, hi] kept from the sign of φ' (convexity) bisects any step that leaves it.
+    Iterates stop when the step is below 1e-4·tol (log d units); frequencies not
+    converged in 40 steps are returned with ``converged`` False.
+
+    Returns log d (nw,), the search value φ (nw,), evaluations (nw,), converged
+    (nw,) and the top right singular vector mapped back, D_r⁻¹ v (nw, m).
+    """
+    nw, _, m = M.shape
+    mo = (bs.out_index == 0).astype(float)
+    mi = (bs.in_index == 0).astype(float)
+    xtol = 1e-4 * tol
+    x = s0.copy()
+    lo, hi = s0 - width, s0 + width
+    best_x, best_phi = s0.copy(), np.full(nw, np.inf)
+    best_b = np.zeros((nw, m), dtype=complex)
+    nit = np.zeros(nw, dtype=int)
+    conv = np.zeros(nw, dtype=bool)
+    act = np.arange(nw)
+    for _ in range(40):
+        phi, g, h, phi_r, g_r, v, right = _two_block_models(M[act], mo, mi, x[act])
+        nit[act] += 1
+        better = phi < best_phi[act]
+        idx = act[better]
+        best_phi[idx], best_x[idx] = phi[better], x[idx]
+        best_b[idx] = right[better] * v[better]
+        xa = x[act]
+        lo[act] = np.where(g < 0, np.maximum(lo[act], xa), lo[act])
+        hi[act] = np.where(g > 0, np.minimum(hi[act], xa), hi[act])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = np.where(h > 0, -g / h, -np.sign(g) * np.inf)
+            cross = (phi - phi_r) / (g_r - g)
+            cross = np.where(np.isfinite(cross) & (cross * g < 0), cross, newton)
+        step = np.where(np.abs(cross) < np.abs(newton), cross, newton)
+        step = np.where(g == 0, 0.0, step)
+        # a step below xtol ends the search; it is trusted at a smooth minimum
+        # (φ' ≈ 0) or at a kink (the top two slopes, hence the subdifferential,
+        # straddle 0); elsewhere (e.g. a spurious curvature from a repeated σ̄)
+        # the golden section takes over
+        done = (np.abs(step) <= xtol) | (hi[act] - lo[act] <= xtol)
+        ok = (np.abs(g) <= 1e-6) | (g * g_r <= 0) | (hi[act] - lo[act] <= xtol)
+        conv[act[done]] = ok[done]
+        xn = xa + step
+        out = ~((xn > lo[act]) & (xn < hi[act]))
+        edge = np.where(step > 0, hi[act], lo[act])
+        xn = np.where(out & ~done, 0.5 * (xa + edge), xn)
+        x[act] = xn
+        act = act[~done]
+        if act.size == 0:
+            break
+    return best_x, best_phi, nit, conv, best_b
+
+
+def _two_block_bound(
+    M: np.ndarray, bs: BlockStructure, s0: np.ndarray, tol: float
+) -> ComplexUpperResult:
+    """Two one-parameter blocks: Newton search, golden section where it did not converge.
+
+    The bound returned is σ̄(D M D⁻¹) from a full SVD at the returned D (the search
+    values come from an eigen-decomposition of AᴴA), and never more than σ̄(M).
+    """
+    nw = M.shape[0]
+    s, _, it, conv, b_top = _newton_two_blocks(M, bs, s0, tol)
+    mo = (bs.out_index == 0).astype(float)
+    mi = (bs.in_index == 0).astype(float)
+    e = np.exp(s)[:, None]
+    left = 1.0 + (e - 1.0) * mo[None, :]
+    right = 1.0 + (1.0 / e - 1.0) * mi[None, :]
+    val = _sigma_max(left[:, :, None] * M * right[:, None, :])
+    method = "newton"
+    if not conv.all():
+        bad = np.flatnonzero(~conv)
+        s_g, val_g, it_g = _golden_two_blocks(M[bad], bs, s0[bad], tol)
+        take = val_g < val[bad]
+        s[bad[take]], val[bad[take]] = s_g[take], val_g[take]
+        b_top[bad[take]] = np.nan  # no singular vector kept: mussv recomputes it
+        it[bad] += it_g
+        method = "newton+golden"
+    # never return more than σ̄(M) (D = I is admissible); σ̄(M) is at least
+    # ‖M‖_F / √rank and the largest row and column norm, so the SVD of M is needed
+    # only where the bound exceeds these
+    a2 = np.abs(M) ** 2
+    low = np.sqrt(
+        np.maximum.reduce(
+            [a2.sum(axis=(1, 2)) / min(M.shape[1:]), a2.sum(axis=1).max(1), a2.sum(axis=2).max(1)]
+        )
+    )
+    chk = np.flatnonzero(val > low)
+    if chk.size:
+        sigma_m = _sigma_max(M[chk])
+        worse = sigma_m < val[chk]
+        s[chk[worse]], val[chk[worse]] = 0.0, sigma_m[worse]
+        b_top[chk[worse]] = np.nan
+    Dl, Dr, _, d = _Param(bs).matrices(s[:, None])
+    return ComplexUpperResult(val, d, Dl, Dr, it, np.ones(nw, dtype=bool), method, b_top)
+
+
 def _smooth_eval(
     M: np.ndarray, par: _Param, th: np.ndarray, p: float, need_grad: bool
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
@@ -333,7 +484,8 @@ def complex_upper_bound(
     ----------
     M : (nw, n, m) complex array, n = Σ c_i, m = Σ r_i.
     bs : block structure.
-    tol : relative tolerance of the bound (golden section: log d interval).
+    tol : relative tolerance of the bound (two blocks: 1e-4·tol is the final
+          Newton step, golden section: the log d interval).
     max_iter : BFGS iterations per smoothing stage.
 
 
@@ -369,11 +521,7 @@ def complex_upper_bound(
         )
     s0 = osborne_log_scales(M, bs)
     if nb == 2 and not bs.has_repeated_scalar:
-        s, val, it = _golden_two_blocks(M, bs, s0[:, 0], tol)
-        par = _Param(bs)
-        th = s[:, None]
-        Dl, Dr, _, d = par.matrices(th)
-        return ComplexUpperResult(val, d, Dl, Dr, it, np.ones(nw, dtype=bool), "golden")
+        return _two_block_bound(M, bs, s0[:, 0], tol)
     th, val, it, conv, par = _bfgs_smoothed(M, bs, s0, tol, max_iter)
     Dl, Dr, _, d = par.matrices(th)
     return ComplexUpperResult(val, d, Dl, Dr, it, conv, "bfgs_smoothed")
