@@ -21,6 +21,7 @@ The baseline is the package at a git revision (``git archive``, renamed
 both run in this process, interleaved problem by problem.
 
 Run:  python benchmarks/bench_robstab.py [--baseline-rev HEAD] [--repeat 3]
+(one BLAS thread for a fair CPU time: OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1)
 """
 
 from __future__ import annotations
@@ -61,14 +62,21 @@ def baseline_package(rev: str | None, folder: str | None, tmp: str):
     return ub
 
 
-def run(u, name: str, repeat: int) -> tuple[float, object]:
+def run(u, name: str, repeat: int) -> tuple[float, float, object]:
+    """Best wall-clock and best process CPU seconds over ``repeat`` calls, and the result.
+
+    The CPU time is the steadier figure on a loaded machine (other processes'
+    share of the cores is not counted; run with one BLAS thread for it to be a
+    fair measure).
+    """
     sys_ = PROBLEMS[name](u)
-    best, r = float("inf"), None
+    best, best_cpu, r = float("inf"), float("inf"), None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         r = u.robstab(sys_)
         best = min(best, time.perf_counter() - t0)
-    return best, r
+        best_cpu = min(best_cpu, time.process_time() - c0)
+    return best, best_cpu, r
 
 
 def main() -> None:
@@ -86,17 +94,21 @@ def main() -> None:
             base = baseline_package(args.baseline_rev, args.baseline_dir, tmp)
         print(f"load: {os.getloadavg()[0]:.2f} (1-min), cores: {os.cpu_count()}")
         head = f"{'problem':14s} {'exact':>9s} {'lower':>9s} {'upper':>9s} {'w_crit':>9s}"
-        head += f" {'new s':>7s}"
-        print(head + ("  base lower base upper  base s  ratio" if base else ""))
+        head += f" {'new s':>7s} {'cpu s':>6s}"
+        tail = "  base lower base upper  base s  cpu s  ratio (cpu)"
+        print(head + (tail if base else ""))
         for name in args.problems:
-            t_new, r = run(un, name, args.repeat)
+            t_new, c_new, r = run(un, name, args.repeat)
             line = (
                 f"{name:14s} {EXACT[name]:9.6f} {r.lower:9.6f} {r.upper:9.6f} "
-                f"{r.critical_frequency:9.4g} {t_new:7.3f}"
+                f"{r.critical_frequency:9.4g} {t_new:7.3f} {c_new:6.3f}"
             )
             if base is not None:
-                t_old, r0 = run(base, name, 1)
-                line += f"  {r0.lower:10.6f} {r0.upper:10.6f} {t_old:7.2f} {t_old / t_new:6.1f}x"
+                t_old, c_old, r0 = run(base, name, args.repeat)
+                line += (
+                    f"  {r0.lower:10.6f} {r0.upper:10.6f} {t_old:7.2f} {c_old:6.2f}"
+                    f" {t_old / t_new:5.1f}x ({c_old / c_new:.1f}x)"
+                )
             print(line, flush=True)
 
 

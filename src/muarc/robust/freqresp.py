@@ -91,31 +91,60 @@ def closed_loop_response(
     return p11 + p12 @ np.swapaxes(x, 1, 2) @ p21
 
 
-def default_omega(sys: ct.StateSpace, n: int = 150) -> np.ndarray:
-    """Log-spaced grid (rad/s) covering the plant's poles and zeros by a decade.
+def default_omega(
+    sys: ct.StateSpace | np.ndarray,
+    n: int = 150,
+    *,
+    zero: bool = False,
+    zeta_max: float | None = None,
+) -> np.ndarray:
+    """Frequency grid (rad/s): log-spaced over the poles of ``sys`` widened by a decade.
 
+    The one default grid of muarc: D-K iteration, the closed-loop reports and the
+    disk margins use the log grid; the μ sweeps (robstab, wcgain) add ω = 0 and
+    the resonance points (``zero=True, zeta_max=0.3``).
 
     Parameters
     ----------
-    sys : control.StateSpace
-        The plant.
+    sys : control.StateSpace or ndarray
+        The plant, or its state matrix A.
     n : int
-        Number of points.
+        Number of log-spaced points (over :func:`pole_band`).
+    zero : bool
+        Add ω = 0 (a real parameter can move a real pole through s = 0).
+    zeta_max : float, optional
+        Every pole with damping ≤ ``zeta_max`` adds 9 points at ω_d + k·|Re p|,
+        k = −4…4 (its half-power band is about 2|Re p| wide); None: none.
 
     Returns
     -------
     ndarray
-        Frequencies (rad/s).
+        Frequencies (rad/s), increasing.
 
     Examples
     --------
     >>> import control as ct
+    >>> import numpy as np
     >>> from muarc.robust.freqresp import default_omega
     >>> default_omega(ct.ss(ct.tf([1], [1, 1])), n=5).round(3).tolist()
     [0.1, 0.316, 1.0, 3.162, 10.0]
+    >>> default_omega(np.array([[-1.0]]), n=5, zero=True, zeta_max=0.3).round(3).tolist()
+    [0.0, 0.1, 0.316, 1.0, 3.162, 10.0]
     """
-    lo, hi = pole_band(ss_arrays(sys)[0])
-    return np.geomspace(lo, hi, n)
+    a = sys if isinstance(sys, np.ndarray) else ss_arrays(sys)[0]
+    lo, hi = pole_band(a)
+    log_grid = np.geomspace(lo, hi, n)
+    if not zero and zeta_max is None:
+        return log_grid
+    grid = [log_grid, [0.0]] if zero else [log_grid]
+    if zeta_max is not None:
+        ev = np.linalg.eigvals(a) if a.size else np.zeros(0, complex)
+        p = ev[(ev.imag > 0) & (np.abs(ev.real) <= zeta_max * np.abs(ev))]
+        if p.size:
+            k = np.arange(-4, 5)
+            extra = (p.imag[:, None] + np.abs(p.real)[:, None] * k[None, :]).ravel()
+            grid.append(extra[extra > 0])
+    return np.unique(np.concatenate(grid))
 
 
 def pole_band(a: np.ndarray) -> tuple[float, float]:

@@ -91,7 +91,8 @@ def test_g_step_warm_start_never_loses_and_certifies():
 
 
 def test_sweep_screening_skips_frequencies_below_the_level():
-    # the D,G screening is only run where the complex relaxation is above ``level``
+    # the D,G screening is only run where the complex relaxation is above ``level``,
+    # and it ends once the bound is below 0.98·level (the sweep's peak level)
     T = ee5235_example4(True)
     bs = BlockStructure.from_matlab(T.blk)
     M = _m11(T, [0.0, 0.5, 2.0, 50.0])
@@ -104,5 +105,12 @@ def test_sweep_screening_skips_frequencies_below_the_level():
     assert skipped.sum() == 2
     assert np.array_equal(up[skipped], relax[skipped])
     assert all(sc[k][2] is None for k in np.flatnonzero(skipped))
-    np.testing.assert_allclose(up[~skipped], up_all[~skipped], rtol=1e-12)
+    same = np.isclose(up, up_all, rtol=1e-12, atol=0.0)
+    early = ~skipped & ~same
+    assert early.sum() == 1 and (same & ~skipped).sum() == 1  # one of each kind here
+    # stopped early: below the level, above the full descent (the same iterates, fewer)
+    assert np.all(up[early] <= 0.98 * level)
+    assert np.all(up[early] >= up_all[early] * (1 - 1e-12))
+    for k in np.flatnonzero(~skipped):  # each bound is what its certificate gives
+        assert fixed_scaling_bound(M[k], *sc[k])[0] == pytest.approx(up[k], rel=1e-12)
     assert np.all(up_all <= relax * (1 + 1e-12))

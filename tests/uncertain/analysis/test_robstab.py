@@ -252,7 +252,7 @@ BAD = [
     (
         lambda: robstab(second_order(0.4, ureal("k", 1.0, plusminus=0.5)), omega=[-1.0]),
         UncertainTypeError,
-        "non-negative",
+        "expected non-negative frequencies (rad/s), found [-1.]",
     ),
 ]
 
@@ -262,3 +262,39 @@ def test_bad_inputs(make, exc, msg):
     with pytest.raises(exc) as info:
         make()
     assert msg in str(info.value)
+
+
+def test_boundary_root_finder_few_evaluations():
+    # s² + c s + 4, c = 0.3 + 0.2δ: unstable exactly for δ < −1.5; along δ = −1 the
+    # bracket [stable, unstable] closes to 1e-9 relative by regula falsi (Illinois)
+    # in far fewer stability checks than bisection's ~30 after the scan
+    c = ureal("c", 0.3, plusminus=0.2)
+    model = LoopModel(second_order(c, 4.0))
+    model.n_eval = 0
+    t, pole = model.boundary([-1.0], 3.0)
+    # unstable means Re p > 1e-10·|p| = 2e-10, i.e. t > 1.5 + 2e-9; bracket 1e-9·t
+    t_star = 1.5 + 2e-9
+    assert t_star <= t <= t_star * (1 + 1e-9) + 1e-15
+    assert model.unstable([-t]) and not model.unstable([-1.5 * (1 - 1e-9)])
+    assert pole.real >= 0 and abs(pole.imag) == pytest.approx(2.0, rel=1e-6)
+    assert model.n_eval <= 12 + 12  # scan (12 points, one batched call) + shrink
+    # stable along the whole ray: None, the scan only
+    model.n_eval = 0
+    assert model.boundary([1.0], 3.0) is None
+    assert model.n_eval == 12
+
+
+def test_mu_sweep_default_grid_is_the_log_grid_plus_zero_and_resonances():
+    # one default grid (muarc.robust.freqresp.default_omega): the μ sweeps' options
+    # add ω = 0 and ω_d + k|σ|, k = −4…4, for every pole with damping ≤ 0.3
+    from muarc.robust.freqresp import default_omega, pole_band
+
+    a = np.array([[0.0, 1.0, 0.0], [-100.0, -1.0, 0.0], [0.0, 0.0, -2.0]])  # ζ = 0.05, 2
+    lo, hi = pole_band(a)
+    assert (lo, hi) == pytest.approx((0.2, 100.0), rel=1e-12)
+    sigma, wd = 0.5, np.sqrt(100.0 - 0.25)
+    want = np.unique(np.r_[np.geomspace(lo, hi, 7), 0.0, wd + sigma * np.arange(-4, 5)])
+    got = default_omega(a, 7, zero=True, zeta_max=0.3)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=0.0)
+    # the plain log grid of D-K iteration and the reports, unchanged
+    np.testing.assert_allclose(default_omega(a, 7), np.geomspace(lo, hi, 7), rtol=1e-15)

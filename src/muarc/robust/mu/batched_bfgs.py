@@ -34,6 +34,7 @@ def batched_bfgs(
     ftol: float | np.ndarray,
     max_step: float = 2.0,
     stop: Callable[[np.ndarray], np.ndarray] | None = None,
+    target: float | np.ndarray | None = None,
 ) -> BfgsState:
     """Minimise the smooth surrogate phi for all problems; track the best true value.
 
@@ -46,6 +47,8 @@ def batched_bfgs(
         (scalar or one per problem).
     max_step : largest step (∞-norm) tried by the line search.
     stop : optional predicate on true values (subset) that ends a problem early.
+    target : optional true value (scalar or one per problem) at or below which a
+        problem ends: good enough for the caller.
 
 
     Returns
@@ -73,12 +76,14 @@ def batched_bfgs(
     N, P = th.shape
     idx_all = np.arange(N)
     ftol_all = np.broadcast_to(np.asarray(ftol, dtype=float), (N,))
+    tgt = np.broadcast_to(np.asarray(-np.inf if target is None else target, float), (N,))
     phi, val, g = fun(idx_all, th, True)
     _record(state, idx_all, th, val)
     H = np.broadcast_to(np.eye(P), (N, P, P)).copy()
     active = np.ones(N, dtype=bool)
     if stop is not None:
         active &= ~stop(val)
+    active &= ~(val <= tgt)
     conv = ~active
     eye = np.eye(P)[None]
     for _ in range(max_iter):
@@ -129,6 +134,7 @@ def batched_bfgs(
         done = (~acc) | (dec <= ftol_all[idx]) | (np.max(np.abs(gn), axis=1) < 1e-12)
         if stop is not None:
             done |= stop(vn)
+        done |= vn <= tgt[idx]
         conv[idx[done]] = True
         active[idx[done]] = False
     state.theta = th

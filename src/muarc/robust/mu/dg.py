@@ -161,6 +161,7 @@ def dg_bound_stack(
     max_iter: int = 60,
     G0: np.ndarray | None = None,
     taus: tuple[float, ...] = (1e-2, 1e-3, 1e-4, 1e-5, 1e-6),
+    target: float | np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """:func:`dg_upper_bound` on a stack (N, n, m), all problems in one batched BFGS.
 
@@ -179,6 +180,9 @@ def dg_bound_stack(
         Starting G (N, m, n), coordinates of M.
     taus : tuple of float
         Smoothing temperatures relative to λ_max.
+    target : float or ndarray, optional
+        A bound (scalar or (N,)) at or below which a problem's descent ends (a
+        frequency the sweep prunes anyway); default: every problem descends fully.
 
     Returns
     -------
@@ -217,8 +221,12 @@ def dg_bound_stack(
             take = lg < lam
             x[take], lam[take] = xg[take], lg[take]
         todo = np.isfinite(lam) & (lam > 0)
+        # the target in the descent's units: λ = (β / scale)²
+        tgt = -np.inf if target is None else (np.asarray(target, float) / sc) ** 2
+        tgt = np.broadcast_to(tgt, (N,))
+        todo &= ~(lam <= tgt)
         if par.size and todo.any():
-            x[todo] = _descend(par, A0[todo], x[todo], lam[todo], max_iter, taus)
+            x[todo] = _descend(par, A0[todo], x[todo], lam[todo], max_iter, taus, tgt[todo])
         Ll, Lr, Gh = par.unpack(x)
     Dl, Dr = ct(Ll) @ Dl0, ct(Lr) @ Dr0
     G = ct(Dr0) @ Gh @ Dl0 * sc[:, None, None]
@@ -226,7 +234,7 @@ def dg_bound_stack(
     return beta, Dl, Dr, G
 
 
-def _descend(par: DGParam, A0, x, lam, max_iter: int, taus) -> np.ndarray:
+def _descend(par: DGParam, A0, x, lam, max_iter: int, taus, target=None) -> np.ndarray:
     """Smoothed λ_max minimised at temperatures decreasing (best point kept).
 
     One problem: scipy's BFGS (Wolfe line search: converges on the repeated-real
@@ -235,6 +243,8 @@ def _descend(par: DGParam, A0, x, lam, max_iter: int, taus) -> np.ndarray:
     """
     z = par.to_free(x)
     for tau in taus:
+        if target is not None and np.all(lam <= target):
+            break
         t = tau * np.abs(lam)
         if len(z) == 1:
 
@@ -262,10 +272,10 @@ def _descend(par: DGParam, A0, x, lam, max_iter: int, taus) -> np.ndarray:
 
         def fun(idx, zz, need_grad, t=t):
             xx, dx = par.from_free(zz)
-            phi, top, g = par.value(A0[idx], xx, t[idx])
+            phi, top, g = par.value(A0[idx], xx, t[idx], need_grad)
             bad = ~np.isfinite(phi)
             phi, top = np.where(bad, np.inf, phi), np.where(bad, np.inf, top)
-            return phi, top, np.nan_to_num(g * dx)
+            return phi, top, None if g is None else np.nan_to_num(g * dx)
 
         st = BfgsState(
             z.copy(),
@@ -274,7 +284,7 @@ def _descend(par: DGParam, A0, x, lam, max_iter: int, taus) -> np.ndarray:
             np.zeros(len(z), int),
             np.zeros(len(z), bool),
         )
-        st = batched_bfgs(fun, st, max_iter=max_iter, ftol=1e-3 * t, max_step=1.0)
+        st = batched_bfgs(fun, st, max_iter=max_iter, ftol=1e-3 * t, max_step=1.0, target=target)
         imp = st.best_value < lam
         z[imp], lam[imp] = st.best_theta[imp], st.best_value[imp]
         if np.all(lam <= 0.0):

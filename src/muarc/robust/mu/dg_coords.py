@@ -106,31 +106,47 @@ class DGParam:
         self.bnd[: self.nl] = 12.0
         self.bnd[self.d_p] = 5.0
         self.capped = np.isfinite(self.bnd)
+        self._cap_idx = np.flatnonzero(self.capped)
+        self._cap_b = self.bnd[self._cap_idx]
+        self._placements()
+
+    def _placements(self) -> None:
+        """0/±1/±j matrices that scatter the coordinates: one product per factor.
+
+        flat L_l = [e_l, e_d, x] K_l with e_l the n diagonal log-scales and e_d the
+        exponentiated diagonals of the repeated blocks (K_r likewise), flat G = x K_g.
+        Every entry is one coordinate times 1 or j (exact), the call overhead of a
+        scatter per kind of entry avoided.
+        """
+        n, m, nd, P = self.n, self.m, self.d_p.size, self.size
+
+        def factor(k: int, d: np.ndarray, o: np.ndarray) -> np.ndarray:
+            K = np.zeros((k + nd + P, k * k), complex)
+            K[np.arange(k), np.arange(k) * (k + 1)] = 1.0
+            K[d // (k + 1), d] = 0.0  # repeated blocks' diagonals: e_d instead
+            K[k + np.arange(nd), d] = 1.0
+            K[k + nd + self.o_re, o] = 1.0
+            K[k + nd + self.o_im, o] = 1j
+            return K
+
+        self._Kl, self._Kr = factor(n, self.d_l, self.o_l), factor(m, self.d_r, self.o_r)
+        Kg = np.zeros((P, m * n), complex)
+        Kg[self.g_dp, self.g_d] = 1.0
+        Kg[self.g_re, self.g_lo] = 1.0
+        Kg[self.g_im, self.g_lo] = 1j
+        Kg[self.g_re, self.g_up] = 1.0
+        Kg[self.g_im, self.g_up] = -1j
+        self._Kg = Kg
 
     def unpack(self, x: np.ndarray):
         """(L_l, L_r, G) of a stack x (N, P): X_l = L_l L_lᴴ, X_r = L_r L_rᴴ, G (N, m, n)."""
         N, n, m = x.shape[0], self.n, self.m
         el = np.exp(0.5 * (x[:, : self.nl] @ self.Pm)) if self.nl else np.ones((N, n))
         er = np.exp(0.5 * (x[:, : self.nl] @ self.Qm)) if self.nl else np.ones((N, m))
-        Ll = np.zeros((N, n * n), complex)
-        Lr = np.zeros((N, m * m), complex)
-        Ll[:, :: n + 1] = el
-        Lr[:, :: m + 1] = er
-        if self.d_p.size:
-            e = np.exp(x[:, self.d_p])
-            Ll[:, self.d_l] = e
-            Lr[:, self.d_r] = e
-        if self.o_re.size:
-            z = x[:, self.o_re] + 1j * x[:, self.o_im]
-            Ll[:, self.o_l] = z
-            Lr[:, self.o_r] = z
-        G = np.zeros((N, m * n), complex)
-        if self.has_g:
-            G[:, self.g_d] = x[:, self.g_dp]
-            if self.g_re.size:
-                z = x[:, self.g_re] + 1j * x[:, self.g_im]
-                G[:, self.g_lo] = z
-                G[:, self.g_up] = z.conj()
+        e = np.exp(x[:, self.d_p])
+        Ll = np.concatenate([el, e, x], axis=1) @ self._Kl
+        Lr = np.concatenate([er, e, x], axis=1) @ self._Kr
+        G = x @ self._Kg if self.has_g else np.zeros((N, m * n), complex)
         return Ll.reshape(N, n, n), Lr.reshape(N, m, m), G.reshape(N, m, n)
 
     def pack_g(self, G: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -143,22 +159,37 @@ class DGParam:
             x[:, self.g_re], x[:, self.g_im] = z.real, z.imag
         return x
 
-    def value(self, A0: np.ndarray, x: np.ndarray, t: np.ndarray | None):
-        """λ_max per problem (t None), or (log-sum-exp at temperatures t, λ_max, gradient)."""
+    def value(self, A0: np.ndarray, x: np.ndarray, t: np.ndarray | None, need_grad: bool = True):
+        """λ_max per problem (t None), or (log-sum-exp at temperatures t, λ_max, gradient).
+
+        ``need_grad`` False (a line-search trial): the gradient is None and only the
+        eigenvalues of the pencil are computed.
+        """
         Ll, Lr, G = self.unpack(x)
         LA = ct(Ll) @ A0
         GA = G @ A0
         Aq = ct(LA) @ LA + 1j * (GA - ct(GA))
         Ri = np.linalg.inv(Lr)
         H = Ri @ Aq @ ct(Ri)
-        lam, V = np.linalg.eigh(0.5 * (H + ct(H)))
+        H = 0.5 * (H + ct(H))
+        if t is None or not need_grad:
+            lam = np.linalg.eigvalsh(H)
+            if t is None:
+                return lam[:, -1]
+            V = None
+        else:
+            lam, V = np.linalg.eigh(H)
         top = lam[:, -1]
-        if t is None:
-            return top
         t = np.asarray(t, float)[:, None]
         w = np.exp((lam - top[:, None]) / t)
         s = w.sum(axis=1)
-        p = w / s[:, None]
+        phi = top + t[:, 0] * np.log(s)
+        if V is None:
+            return phi, top, None
+        return phi, top, self._gradient(A0, x, Ll, Lr, Ri, lam, V, w / s[:, None])
+
+    def _gradient(self, A0, x, Ll, Lr, Ri, lam, V, p) -> np.ndarray:
+        """∂(log-sum-exp)/∂x from the eigenvectors V and the softmax weights p."""
         RV = ct(Ri) @ V  # the X_r-normalised eigenvectors
         Wh = (RV * p[:, None, :]) @ ct(RV)
         Wl = (RV * (p * lam)[:, None, :]) @ ct(RV)
@@ -183,15 +214,15 @@ class DGParam:
                 lo, up = C[:, self.g_lo], C[:, self.g_up]
                 g[:, self.g_re] = np.real(lo + up)
                 g[:, self.g_im] = -np.imag(lo) + np.imag(up)
-        return top + t[:, 0] * np.log(s), top, g
+        return g
 
     def from_free(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """x(z) and dx/dz (the bounded coordinates through b tanh(z/b))."""
         x, dx = z.copy(), np.ones_like(z)
-        b = self.bnd[self.capped]
-        th = np.tanh(z[:, self.capped] / b)
-        x[:, self.capped] = b * th
-        dx[:, self.capped] = 1.0 - th * th
+        c, b = self._cap_idx, self._cap_b
+        th = np.tanh(z[:, c] / b)
+        x[:, c] = b * th
+        dx[:, c] = 1.0 - th * th
         return x, dx
 
     def to_free(self, x: np.ndarray) -> np.ndarray:

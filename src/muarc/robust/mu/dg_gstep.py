@@ -130,112 +130,139 @@ def g_step_bound(
     2.0
     """
     M = np.asarray(M, dtype=complex)
-    A0 = D_left @ M @ np.linalg.inv(D_right)
-    n, m = A0.shape
-    basis = _g_basis(bs)
-    nb = len(basis)
-    Bst = np.array(basis) if nb else np.zeros((0, *bs.delta_shape), complex)
-    logs, adds = ([], []) if not polish_d else _d_generators(bs)[:2]
-    nth, nad = len(logs), len(adds)
-    Pm = np.array([p for p, _ in logs]) if nth else np.zeros((0, n))
-    Qm = np.array([q for _, q in logs]) if nth else np.zeros((0, m))
-    Ad_l = np.array([a for a, _ in adds]) if nad else np.zeros((0, n, n), complex)
-    Ad_r = np.array([b for _, b in adds]) if nad else np.zeros((0, m, m), complex)
+    pb = _GStepProblem(D_left @ M @ np.linalg.inv(D_right), bs, polish_d)
+    x = np.zeros(pb.npar)
+    taus = (1e-2, 1e-4)
+    if G0 is not None and pb.nb:
+        x0 = pb.warm_g(G0, D_left, D_right)
+        if pb.lam_max(x0) < pb.lam_max(x):
+            # the start is a D,G point already: only the sharper temperature
+            x = x0
+            taus = (1e-4,)
+    if pb.npar:
+        for tau in taus:
+            res = minimize(
+                pb.smoothed,
+                x,
+                args=(tau * pb.scale,),
+                jac=True,
+                method="BFGS",
+                options={"maxiter": max_iter, "gtol": 1e-9 * pb.scale},
+            )
+            if pb.lam_max(res.x) <= pb.lam_max(x):
+                x = res.x
+            if pb.lam_max(x) < 0:
+                break
+    beta = float(np.sqrt(max(pb.lam_max(x), 0.0)))
+    Tl, Tr = pb.transforms(x)
+    Dl, Dr = Tl @ D_left, Tr @ D_right
+    Gt = pb.g_tilde(x)
+    Gt = np.zeros(bs.delta_shape, complex) if Gt is None else Gt
+    G = Dr.conj().T @ Gt @ Dl
+    return beta, Dl, Dr, G
 
-    def transforms(x: np.ndarray):
-        el = np.exp(x[:nth] @ Pm) if nth else np.ones(n)
-        er = np.exp(x[:nth] @ Qm) if nth else np.ones(m)
+
+class _GStepProblem:
+    """λ_max(AᴴA + j(G̃A − AᴴG̃ᴴ)), A = T_l A0 T_r⁻¹, and its smoothing over x = (θ, D, G̃).
+
+    x holds the block log-scales θ, the additive changes of the repeated blocks'
+    D and the coordinates of G̃ in the Hermitian basis (:func:`_g_basis`).
+    """
+
+    def __init__(self, A0: np.ndarray, bs: BlockStructure, polish_d: bool) -> None:
+        self.A0 = A0
+        n, m = A0.shape
+        self.n, self.m = n, m
+        basis = _g_basis(bs)
+        self.nb = len(basis)
+        self.Bst = np.array(basis) if self.nb else np.zeros((0, *bs.delta_shape), complex)
+        logs, adds = ([], []) if not polish_d else _d_generators(bs)[:2]
+        self.nth, self.nad = len(logs), len(adds)
+        self.Pm = np.array([p for p, _ in logs]) if self.nth else np.zeros((0, n))
+        self.Qm = np.array([q for _, q in logs]) if self.nth else np.zeros((0, m))
+        self.Ad_l = np.array([a for a, _ in adds]) if self.nad else np.zeros((0, n, n), complex)
+        self.Ad_r = np.array([b for _, b in adds]) if self.nad else np.zeros((0, m, m), complex)
+        self.npar = self.nth + self.nad + self.nb
+        self.scale = max(float(np.linalg.norm(A0, 2)) ** 2, 1e-300)
+
+    def transforms(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """T_l, T_r of x (block-diagonal, commuting with Δ)."""
+        nth, nad = self.nth, self.nad
+        el = np.exp(x[:nth] @ self.Pm) if nth else np.ones(self.n)
+        er = np.exp(x[:nth] @ self.Qm) if nth else np.ones(self.m)
         Tl = np.diag(el).astype(complex)
         Tr = np.diag(er).astype(complex)
         if nad:
-            Tl = Tl + np.tensordot(x[nth : nth + nad], Ad_l, axes=1)
-            Tr = Tr + np.tensordot(x[nth : nth + nad], Ad_r, axes=1)
+            Tl = Tl + np.tensordot(x[nth : nth + nad], self.Ad_l, axes=1)
+            Tr = Tr + np.tensordot(x[nth : nth + nad], self.Ad_r, axes=1)
         return Tl, Tr
 
-    def parts(x: np.ndarray):
-        Tl, Tr = transforms(x)
+    def g_tilde(self, x: np.ndarray) -> np.ndarray | None:
+        """G̃ of x (None without real blocks)."""
+        return np.tensordot(x[self.nth + self.nad :], self.Bst, axes=1) if self.nb else None
+
+    def parts(self, x: np.ndarray):
+        """(A, H, G̃, T_l, T_r⁻¹) at x, H the Hermitian matrix whose λ_max is the bound²."""
+        Tl, Tr = self.transforms(x)
         Tri = np.linalg.inv(Tr)
-        A = Tl @ A0 @ Tri
-        Gt = np.tensordot(x[nth + nad :], Bst, axes=1) if nb else None
+        A = Tl @ self.A0 @ Tri
+        Gt = self.g_tilde(x)
         H = A.conj().T @ A
         if Gt is not None:
             H = H + 1j * (Gt @ A - A.conj().T @ Gt.conj().T)
         return A, 0.5 * (H + H.conj().T), Gt, Tl, Tri
 
-    def lam_max(x: np.ndarray) -> float:
+    def lam_max(self, x: np.ndarray) -> float:
         try:
-            return float(np.linalg.eigvalsh(parts(x)[1])[-1])
+            return float(np.linalg.eigvalsh(self.parts(x)[1])[-1])
         except np.linalg.LinAlgError:
             return np.inf
 
-    npar = nth + nad + nb
-    x = np.zeros(npar)
-    scale = max(float(np.linalg.norm(A0, 2)) ** 2, 1e-300)
-    taus = (1e-2, 1e-4)
-    if G0 is not None and nb:
-        # G̃0 = D_r0⁻ᴴ G0 D_l0⁻¹ expressed in the Hermitian basis (least squares)
+    def warm_g(self, G0: np.ndarray, D_left: np.ndarray, D_right: np.ndarray) -> np.ndarray:
+        """x with no D change and G̃0 = D_r0⁻ᴴ G0 D_l0⁻¹ in the Hermitian basis (least squares)."""
+        nb, Bst = self.nb, self.Bst
         Gt0 = np.linalg.inv(D_right).conj().T @ G0 @ np.linalg.inv(D_left)
         Bmat = np.concatenate([Bst.reshape(nb, -1).real, Bst.reshape(nb, -1).imag], axis=1).T
         rhs = np.concatenate([Gt0.ravel().real, Gt0.ravel().imag])
-        g0 = np.linalg.lstsq(Bmat, rhs, rcond=None)[0]
-        x0 = x.copy()
-        x0[nth + nad :] = g0
-        if lam_max(x0) < lam_max(x):
-            # the start is a D,G point already: only the sharper temperature
-            x = x0
-            taus = (1e-4,)
-    if npar:
-        for tau in taus:
-            t = tau * scale
+        x0 = np.zeros(self.npar)
+        x0[self.nth + self.nad :] = np.linalg.lstsq(Bmat, rhs, rcond=None)[0]
+        return x0
 
-            def fun(x: np.ndarray, t: float = t) -> tuple[float, np.ndarray]:
-                try:
-                    A, H, Gt, Tl, Tri = parts(x)
-                    lam, V = np.linalg.eigh(H)
-                except np.linalg.LinAlgError:
-                    return np.inf, np.zeros_like(x)
-                if lam[-1] < -scale:  # μ = 0 certified
-                    return float(lam[-1]), np.zeros_like(x)
-                w = np.exp((lam - lam[-1]) / t)
-                p = w / w.sum()
-                val = lam[-1] + t * np.log(w.sum())
-                Vp = V * np.sqrt(p)[None, :]
-                W = Vp @ Vp.conj().T  # gradient: Re tr(dH W)
-                grad = np.empty_like(x)
+    def smoothed(self, x: np.ndarray, t: float) -> tuple[float, np.ndarray]:
+        """Log-sum-exp of the eigenvalues of H at temperature t, and its gradient."""
+        try:
+            A, H, Gt, Tl, Tri = self.parts(x)
+            lam, V = np.linalg.eigh(H)
+        except np.linalg.LinAlgError:
+            return np.inf, np.zeros_like(x)
+        if lam[-1] < -self.scale:  # μ = 0 certified
+            return float(lam[-1]), np.zeros_like(x)
+        w = np.exp((lam - lam[-1]) / t)
+        p = w / w.sum()
+        val = lam[-1] + t * np.log(w.sum())
+        Vp = V * np.sqrt(p)[None, :]
+        W = Vp @ Vp.conj().T  # gradient: Re tr(dH W)
+        return float(val), self._gradient(x, A, Gt, Tl, Tri, W)
 
-                def dH_of(dA: np.ndarray) -> np.ndarray:
-                    dH = dA.conj().T @ A + A.conj().T @ dA
-                    if Gt is not None:
-                        dH = dH + 1j * (Gt @ dA - dA.conj().T @ Gt.conj().T)
-                    return dH
+    def _gradient(self, x, A, Gt, Tl, Tri, W) -> np.ndarray:
+        nth, nad = self.nth, self.nad
+        grad = np.empty_like(x)
 
-                Tli = np.linalg.inv(Tl) if nad else None
-                for i in range(nth):  # dT T⁻¹ = P_i (left), Q_i (right)
-                    dA = Pm[i][:, None] * A - A * Qm[i][None, :]
-                    grad[i] = float(np.real(np.trace(dH_of(dA) @ W)))
-                for j in range(nad):  # dA = (dT_l T_l⁻¹) A − A (dT_r T_r⁻¹)
-                    dA = Ad_l[j] @ Tli @ A - A @ (Ad_r[j] @ Tri)
-                    grad[nth + j] = float(np.real(np.trace(dH_of(dA) @ W)))
-                for j in range(nb):
-                    E = Bst[j]
-                    dH = 1j * (E @ A - A.conj().T @ E.conj().T)
-                    grad[nth + nad + j] = float(np.real(np.trace(dH @ W)))
-                return float(val), grad
+        def dH_of(dA: np.ndarray) -> np.ndarray:
+            dH = dA.conj().T @ A + A.conj().T @ dA
+            if Gt is not None:
+                dH = dH + 1j * (Gt @ dA - dA.conj().T @ Gt.conj().T)
+            return dH
 
-            res = minimize(
-                fun,
-                x,
-                jac=True,
-                method="BFGS",
-                options={"maxiter": max_iter, "gtol": 1e-9 * scale},
-            )
-            if lam_max(res.x) <= lam_max(x):
-                x = res.x
-            if lam_max(x) < 0:
-                break
-    beta = float(np.sqrt(max(lam_max(x), 0.0)))
-    Tl, Tr = transforms(x)
-    Dl, Dr = Tl @ D_left, Tr @ D_right
-    Gt = np.tensordot(x[nth + nad :], Bst, axes=1) if nb else np.zeros(bs.delta_shape, complex)
-    G = Dr.conj().T @ Gt @ Dl
-    return beta, Dl, Dr, G
+        Tli = np.linalg.inv(Tl) if nad else None
+        for i in range(nth):  # dT T⁻¹ = P_i (left), Q_i (right)
+            dA = self.Pm[i][:, None] * A - A * self.Qm[i][None, :]
+            grad[i] = float(np.real(np.trace(dH_of(dA) @ W)))
+        for j in range(nad):  # dA = (dT_l T_l⁻¹) A − A (dT_r T_r⁻¹)
+            dA = self.Ad_l[j] @ Tli @ A - A @ (self.Ad_r[j] @ Tri)
+            grad[nth + j] = float(np.real(np.trace(dH_of(dA) @ W)))
+        for j in range(self.nb):
+            E = self.Bst[j]
+            dH = 1j * (E @ A - A.conj().T @ E.conj().T)
+            grad[nth + nad + j] = float(np.real(np.trace(dH @ W)))
+        return grad

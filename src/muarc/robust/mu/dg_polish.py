@@ -270,21 +270,7 @@ def polish_dg(
             M[pos], Xl_in[pos], Xr_in[pos], G[pos], (0.0, 1e-12, 1e-10, 1e-8, 1e-6)
         )
     active = pos.copy()
-    # start: X_i = D_iᴴ D_i (+ lift·max eig, see below) = L_i L_iᴴ (Cholesky), normalised
-    # by τ; G scales like X.  The lift moves the start off the boundary X_i ≈ 0: there
-    # ∂f/∂L_i ∝ L_i ≈ 0 (Burer–Monteiro), and a block the D-search drove to ~0 could
-    # not come back although the optimum has it positive.
-    Xs = []
-    for b, so in zip(bs.blocks, bs.out_slices, strict=True):
-        Db = D_left[:, so, so]
-        X = Db.conj().transpose(0, 2, 1) @ Db
-        X = X if b.is_scalar else X[:, :1, :1]
-        Xs.append(0.5 * (X + X.conj().transpose(0, 2, 1)))
-    xmax = np.max([np.linalg.eigvalsh(X)[:, -1] for X in Xs], axis=0)
-    L0 = [np.linalg.cholesky(X + (lift * xmax)[:, None, None] * np.eye(X.shape[-1])) for X in Xs]
-    tau0 = sum(np.sum(np.abs(Li) ** 2, axis=(1, 2)) for Li in L0)
-    rt = np.sqrt(tau0)[:, None, None]
-    th = par.theta_from([Li / rt for Li in L0], G / tau0[:, None, None])
+    th = _start_theta(par, bs, D_left, G, lift)
     t = t0.copy()
     best_th = th.copy()
     for _ in range(outer):
@@ -342,6 +328,26 @@ def polish_dg(
             out_up[k] = np.sqrt(best_t)
     changed = out_up != np.asarray(upper, dtype=float)
     return out_up, Dl, Dr, Gout, changed
+
+
+def _start_theta(par: _XGParam, bs: BlockStructure, D_left, G, lift: float) -> np.ndarray:
+    """Parameters of the start X_i = D_iᴴ D_i (+ lift·max eig) = L_i L_iᴴ, normalised by τ.
+
+    L_i is the Cholesky factor; G scales like X.  The lift moves the start off the
+    boundary X_i ≈ 0: there ∂f/∂L_i ∝ L_i ≈ 0 (Burer–Monteiro), and a block the
+    D-search drove to ~0 could not come back although the optimum has it positive.
+    """
+    Xs = []
+    for b, so in zip(bs.blocks, bs.out_slices, strict=True):
+        Db = D_left[:, so, so]
+        X = Db.conj().transpose(0, 2, 1) @ Db
+        X = X if b.is_scalar else X[:, :1, :1]
+        Xs.append(0.5 * (X + X.conj().transpose(0, 2, 1)))
+    xmax = np.max([np.linalg.eigvalsh(X)[:, -1] for X in Xs], axis=0)
+    L0 = [np.linalg.cholesky(X + (lift * xmax)[:, None, None] * np.eye(X.shape[-1])) for X in Xs]
+    tau0 = sum(np.sum(np.abs(Li) ** 2, axis=(1, 2)) for Li in L0)
+    rt = np.sqrt(tau0)[:, None, None]
+    return par.theta_from([Li / rt for Li in L0], G / tau0[:, None, None])
 
 
 def _regularised_value(M, Xl, Xr, G, eps_list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -1,51 +1,14 @@
-"""Frequency sets of the μ sweeps: the default grid, local peaks, sub-grids around them."""
+"""Frequency sets of the μ sweeps: local peaks and the sub-grids around them.
+
+The initial grid is :func:`muarc.robust.freqresp.default_omega` (``zero=True,
+zeta_max=0.3``), the one default grid of muarc.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from muarc.robust.freqresp import pole_band
-
-__all__ = ["default_grid"]
-
-
-def default_grid(a: np.ndarray, n: int = 60, zeta_max: float = 0.3) -> np.ndarray:
-    """Log grid over the dynamics of ``a`` (a decade beyond), 0, and points at resonances.
-
-    Every pole with damping ≤ ``zeta_max`` adds 9 points at ω_d + k·|Re p|,
-    k = −4…4 (its half-power band is about 2|Re p| wide).
-
-
-    Parameters
-    ----------
-    a : ndarray
-        State matrix.
-    n : int
-        Number of log-spaced points.
-    zeta_max : float
-        Largest damping ratio counted as a resonance.
-
-    Returns
-    -------
-    ndarray
-        Frequencies (rad/s), sorted.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from muarc.robust.mu.grid import default_grid
-    >>> default_grid(np.array([[-1.0]]), n=5).round(3).tolist()
-    [0.0, 0.1, 0.316, 1.0, 3.162, 10.0]
-    """
-    ev = np.linalg.eigvals(a) if a.size else np.zeros(0, complex)
-    lo, hi = pole_band(a)
-    grid = [np.geomspace(lo, hi, n), [0.0]]
-    p = ev[(ev.imag > 0) & (np.abs(ev.real) <= zeta_max * np.abs(ev))]
-    if p.size:
-        k = np.arange(-4, 5)
-        extra = (p.imag[:, None] + np.abs(p.real)[:, None] * k[None, :]).ravel()
-        grid.append(extra[extra > 0])
-    return np.unique(np.concatenate(grid))
+__all__: list[str] = []  # the default grid itself: muarc.robust.freqresp.default_omega
 
 
 def _local_peaks(up: np.ndarray, level: float, max_peaks: int = 4) -> np.ndarray:

@@ -8,18 +8,23 @@ branch-and-bound over a frequency set:
    present, repeated → full block), a valid and cheap upper bound; with real
    blocks, followed by a batched D,G descent
    (:func:`~muarc.robust.mu.dg.dg_bound_stack`, two smoothing temperatures)
-   started from the relaxation's D, where the relaxation is above ``floor``;
-2. tier 1 — the same descent at sharper temperatures, all candidates at once —
-   only where the current bound exceeds max(best tier-1 bound, ``floor``) by more
-   than ``prune_rtol``; each start is the better of the frequency's own and the
-   nearest frequency's certificate (warm start across frequencies);
+   started from the relaxation's D, where the relaxation is above ``floor``,
+   each frequency's descent ending once its bound is below 0.98·``floor``
+   (neither refined nor solved again: the peak is at least ``floor``);
+2. tier 1 — the same descent at sharper temperatures, all candidates at once,
+   with the same early end — only where the current bound exceeds max(best
+   tier-1 bound, ``floor``) by more than ``prune_rtol``; each start is the better
+   of the frequency's own and the nearest frequency's certificate (warm start
+   across frequencies);
 3. the D,G scalings found are reused at the other frequencies
    (:func:`~muarc.robust.mu.dg.fixed_scaling_bound`, one eigenvalue
    problem each), again a valid bound;
-4. the current peak gets one accurate single-frequency solve: its certificate
-   finished in the LMI coordinates (:func:`~muarc.robust.mu.dg_polish.polish_dg`,
-   the finish of ``mussv``), and only if that stays above ``floor`` a descent
-   afresh (:func:`~muarc.robust.mu.dg.dg_upper_bound`); if it drops, 2–4 repeat;
+4. the current peak, unless within ``prune_rtol`` of ``floor`` already, gets one
+   accurate single-frequency solve, each step only while its bound stays above
+   ``floor``: a descent afresh (:func:`~muarc.robust.mu.dg.dg_upper_bound`, out of
+   the poor basin a batched start can sit in), then the certificate finished in
+   the LMI coordinates (:func:`~muarc.robust.mu.dg_polish.polish_dg`, the finish
+   of ``mussv``); if the peak drops, 2–4 repeat;
 5. sub-grids are inserted around the local maxima within 2 % of the peak
    (``refine_levels`` times), then each such local maximum is bracketed by
    golden section on log ω to a relative width of 1e-4 (lightly damped modes fall
@@ -48,11 +53,16 @@ from muarc.robust.mu.dg import (
     fixed_scaling_bound,
 )
 from muarc.robust.mu.dg_polish import polish_dg
-from muarc.robust.mu.grid import _local_peaks, _subgrid, default_grid
+from muarc.robust.mu.grid import _local_peaks, _subgrid
 from muarc.robust.mu.safe import safe_upper
 from muarc.robust.mu.upper import unit_scale
 
-__all__ = ["MuProblem", "Sweep", "SweepResult", "default_grid", "mu_upper_sweep"]
+__all__ = ["MuProblem", "Sweep", "SweepResult", "mu_upper_sweep"]
+
+#: local maxima of the bound within this fraction of the peak are refined (sub-grids,
+#: golden section); a frequency whose bound is below it times a known lower bound of
+#: the peak (``floor``) is never refined nor solved again
+_PEAK_LEVEL = 0.98
 
 
 @dataclass(frozen=True)
@@ -109,7 +119,8 @@ class MuProblem:
         temperatures: a screening), which is what makes the pruning of real-parameter
         sweeps work (the relaxation alone can be 10–100× above the real μ).  Where the
         relaxation is already at most ``level`` (a value the sweep prunes anyway) the
-        descent is skipped.
+        descent is skipped, and it ends where the bound falls below ``_PEAK_LEVEL``
+        times it (such a frequency is neither refined nor solved again).
         """
         r = safe_upper(M, self.bs0)
         up = np.atleast_1d(r.upper)
@@ -118,7 +129,13 @@ class MuProblem:
         if not (dg and self.has_real) or need.size == 0:
             return up, sc
         b, Dl, Dr, G = dg_bound_stack(
-            M[need], r.D_left[need], r.D_right[need], self.bs, taus=(1e-2, 1e-3), max_iter=20
+            M[need],
+            r.D_left[need],
+            r.D_right[need],
+            self.bs,
+            taus=(1e-2, 1e-3),
+            max_iter=20,
+            target=_PEAK_LEVEL * level if level > 0 else None,
         )
         for j, k in enumerate(need):
             if b[j] <= up[k]:
@@ -126,9 +143,12 @@ class MuProblem:
                 up[k] = b[j]
         return up, sc
 
-    def tier1_stack(self, M: np.ndarray, values: np.ndarray, scs: list, warms: list):
+    def tier1_stack(
+        self, M: np.ndarray, values: np.ndarray, scs: list, warms: list, level: float = 0.0
+    ):
         """D,G bounds of a stack, batched, each from the better of its own and a
-        neighbour's certificate (three sharper temperatures of the batched descent)."""
+        neighbour's certificate (three sharper temperatures of the batched descent),
+        ending where the bound falls below ``_PEAK_LEVEL`` times ``level``."""
         starts = []
         for k, (sc, warm) in enumerate(zip(scs, warms, strict=True)):
             st = sc
@@ -140,7 +160,14 @@ class MuProblem:
         Dr = np.array([st[1] for st in starts])
         G = np.array([np.zeros((m, n)) if st[2] is None else st[2] for st in starts])
         b, Dl2, Dr2, G2 = dg_bound_stack(
-            M, Dl, Dr, self.bs, G0=G, taus=(1e-3, 1e-4, 1e-5), max_iter=40
+            M,
+            Dl,
+            Dr,
+            self.bs,
+            G0=G,
+            taus=(1e-3, 1e-4, 1e-5),
+            max_iter=40,
+            target=_PEAK_LEVEL * level if level > 0 else None,
         )
         out = []
         for k in range(len(M)):
@@ -148,25 +175,27 @@ class MuProblem:
         return np.minimum(values, b), out
 
     def polish(self, M: np.ndarray, value: float, sc, target: float = 0.0) -> tuple[float, tuple]:
-        """Accurate single-frequency bound: the certificate finished in the LMI
-        coordinates (:func:`~muarc.robust.mu.dg_polish.polish_dg`, as ``mussv``), and
-        (only if that misses ``target``, a known lower bound of the peak) the D,G
-        descent afresh from the relaxation's D (a batched start can sit in a poor basin)."""
+        """Accurate single-frequency bound, each step only while the bound misses
+        ``target`` (a known lower bound of the peak, widened): the D,G descent afresh
+        from the relaxation's D (a batched start can sit in a poor basin), then the
+        better certificate finished in the LMI coordinates
+        (:func:`~muarc.robust.mu.dg_polish.polish_dg`, as ``mussv``)."""
         best, best_sc = value, sc
-        c, Mn = unit_scale(np.asarray(M, complex)[None])
-        if c[0] > 0 and np.isfinite(value):
-            G0 = np.zeros(self.bs.delta_shape, complex) if sc[2] is None else sc[2] / c[0]
-            with np.errstate(all="ignore"):
-                up, Dl, Dr, G, _ = polish_dg(
-                    Mn, self.bs, sc[0][None], sc[1][None], G0[None], np.array([value / c[0]])
-                )
-            if np.isfinite(up[0]) and up[0] * c[0] < best:
-                best, best_sc = float(up[0] * c[0]), (Dl[0], Dr[0], G[0] * c[0])
         if best > target:
             r = safe_upper(M[None], self.bs0)
             b, Dl, Dr, G = dg_upper_bound(M, r.D_left[0], r.D_right[0], self.bs)
             if b < best:
                 best, best_sc = b, (Dl, Dr, G)
+        c, Mn = unit_scale(np.asarray(M, complex)[None])
+        if best > target and c[0] > 0 and np.isfinite(best):
+            sc = best_sc
+            G0 = np.zeros(self.bs.delta_shape, complex) if sc[2] is None else sc[2] / c[0]
+            with np.errstate(all="ignore"):
+                up, Dl, Dr, G, _ = polish_dg(
+                    Mn, self.bs, sc[0][None], sc[1][None], G0[None], np.array([best / c[0]])
+                )
+            if np.isfinite(up[0]) and up[0] * c[0] < best:
+                best, best_sc = float(up[0] * c[0]), (Dl[0], Dr[0], G[0] * c[0])
         return best, best_sc
 
     def tier1(self, M: np.ndarray, value: float, sc, warm=None) -> tuple[float, tuple]:
@@ -222,6 +251,7 @@ class Sweep:
         # a verified lower bound of the supremum (e.g. 1/size of a destabiliser):
         # frequencies already below it (within the pruning tolerance) need no solve
         self.floor = 0.0
+        self.rtol = 0.0  # the pruning tolerance of the current run
         # relaxation bounds at most the floor need no D,G screening (the peak is at
         # least the floor wherever it is)
 
@@ -265,6 +295,7 @@ class Sweep:
                 self.own[sel],
                 [self.sc[i] for i in sel],
                 [self._nearest(i) for i in sel],
+                level=self.floor,
             )
             for j, i in enumerate(sel):
                 self.n_full += 1
@@ -341,6 +372,7 @@ class Sweep:
 
     def run(self, prune_rtol: float, batch: int) -> None:
         stacked = hasattr(self.pb, "tier1_stack")
+        self.rtol = prune_rtol
         while True:
             done = self.tier >= self.max_tier
             best = max(float(np.max(self.up[done], initial=0.0)), self.floor)
@@ -359,6 +391,10 @@ class Sweep:
             return False
         k = int(np.argmax(self.up))
         if self.polished[k] or self.tier[k] < 1:
+            return False
+        if self.up[k] <= self.floor * (1.0 + self.rtol):
+            # the peak is within the pruning tolerance of a verified lower bound of the
+            # supremum: an accurate solve cannot move the result by more than that
             return False
         self.polished[k] = True
         v, sc = polish(self.Ms[k], float(self.own[k]), self.sc[k], self.floor * 1.002)
@@ -400,7 +436,7 @@ class Sweep:
         fin = self.om[np.isfinite(self.om)]
         if fin.size < 3:
             return
-        peaks = _local_peaks(self.up, 0.98 * float(np.max(self.up)), max_peaks)
+        peaks = _local_peaks(self.up, _PEAK_LEVEL * float(np.max(self.up)), max_peaks)
         new = [w for w in (self._golden(float(self.om[k]), fin, rel_width) for k in peaks) if w]
         if not new:
             return
@@ -458,7 +494,7 @@ class Sweep:
             history.append((f"level {level}", float(self.up[k]), float(self.om[k])))
             if level == refine_levels:
                 break
-            new = _subgrid(self.om, _local_peaks(self.up, 0.98 * self.up[k]), refine_points)
+            new = _subgrid(self.om, _local_peaks(self.up, _PEAK_LEVEL * self.up[k]), refine_points)
             if new.size == 0:
                 break
             self.add(new)

@@ -46,6 +46,7 @@ class LoopModel:
         self.real_idx = [i for i, b in enumerate(self.blocks) if b.atom.kind == "real"]
         self.scale = max(1.0, float(np.linalg.norm(self.A, 1))) if self.A.size else 1.0
         self.n_eval = 0
+        self._growth0: float | None = None  # growth of the nominal system (cached)
 
     # ------------------------------------------------------------- values
     def zero(self) -> list[Value]:
@@ -153,34 +154,72 @@ class LoopModel:
 
     def poles(self, vals: Sequence[Value]) -> np.ndarray | None:
         """Closed-loop poles (None if the loop is ill-posed: a pole at infinity)."""
-        self.n_eval += 1
         if not any(isinstance(v, Realization) for v in vals):
-            D = self.delta_matrix(vals)
-            L = self.Dzw @ D
-            if _singular_loop(L):
-                return None
-            Acl = self.A + self.Bw @ D @ np.linalg.solve(np.eye(L.shape[0]) - L, self.Cz)
-            return np.linalg.eigvals(Acl) if Acl.size else np.zeros(0, complex)
+            return self._static_poles(self.delta_matrix(vals)[None])[0]
+        self.n_eval += 1
         r = self.closed(vals)
         if r is None:
             return None
         return np.linalg.eigvals(r.a) if r.a.size else np.zeros(0, complex)
 
+    def _static_poles(self, D: np.ndarray) -> list[np.ndarray | None]:
+        """Poles of A + B_w Δ (I − D_zw Δ)⁻¹ C_z for a stack of static Δ (k, Σr, Σc).
+
+        One batched solve and eigenvalue call for the stack (the same LAPACK routine
+        per matrix as one at a time); None where the loop is ill-posed.
+        """
+        k = D.shape[0]
+        self.n_eval += k
+        L = self.Dzw @ D
+        # ‖L‖∞ < 1 − 2e-9 bounds every eigenvalue of L away from 1: no eigenvalue test
+        small = np.max(np.abs(L).sum(axis=-1), axis=-1, initial=0.0) < 1.0 - 2e-9
+        bad = np.array([not small[j] and _singular_loop(L[j]) for j in range(k)], bool)
+        out: list[np.ndarray | None] = [None] * k
+        ok = np.flatnonzero(~bad)
+        if ok.size == 0:
+            return out
+        if not self.A.size:
+            for j in ok:
+                out[j] = np.zeros(0, complex)
+            return out
+        eye = np.eye(L.shape[-1])
+        Acl = self.A + self.Bw @ D[ok] @ np.linalg.solve(eye - L[ok], self.Cz)
+        lam = np.linalg.eigvals(Acl)
+        for j, i in enumerate(ok):
+            out[i] = lam[j]
+        return out
+
     def rightmost(self, vals: Sequence[Value]) -> complex:
-        p = self.poles(vals)
-        if p is None:
-            return complex(np.inf)
-        if p.size == 0:
-            return complex(-np.inf)
-        return complex(p[int(np.argmax(p.real))])
+        return _rightmost(self.poles(vals))
 
     def unstable(self, vals: Sequence[Value]) -> bool:
-        p = self.rightmost(vals)
-        if not np.isfinite(p.real):
-            return bool(p.real > 0)
-        # relative to |p| only: ‖A‖ can be huge (high-gain controllers) and would
-        # hide real crossings
-        return bool(p.real > 1e-10 * max(abs(p), 1e-6))
+        return self.growth(vals)[0] > 0
+
+    def growth(self, vals: Sequence[Value]) -> tuple[float, complex]:
+        """(g, p): p the rightmost pole, g > 0 exactly when the system counts as unstable.
+
+        g = Re p − 1e-10·max(|p|, 1e-6), relative to |p| only: ‖A‖ can be huge
+        (high-gain controllers) and would hide real crossings; ±inf if ill-posed
+        (+inf) or without poles (−inf).  Continuous along a ray t·direction as long
+        as the loop stays well posed (the root finder of :meth:`boundary` uses that).
+        """
+        return _growth(self.rightmost(vals))
+
+    def _scan(self, direction: Sequence[Value], ts: np.ndarray):
+        """growth at t·direction for each t of ``ts`` (parameters only: one batched call).
+
+        Where the batched call fails (a non-finite closed loop somewhere on the ray)
+        the points are evaluated one at a time, lazily, as the caller reaches them.
+        """
+        if not any(isinstance(v, Realization) for v in direction):
+            D = self.delta_matrix(direction)
+            try:
+                poles = self._static_poles(ts[:, None, None] * D)
+            except np.linalg.LinAlgError:
+                pass
+            else:
+                return [_growth(_rightmost(p)) for p in poles]
+        return (self.growth(self.scaled(direction, t)) for t in ts)
 
     # ------------------------------------------------------------- searches
     def boundary(
@@ -189,27 +228,59 @@ class LoopModel:
         """Smallest scale t ∈ (0, t_hi] found with the system unstable at t·direction.
 
         ``direction`` has size 1.  The ray is scanned at ``n_scan`` points (first
-        unstable one kept), then bisected; returns (t, rightmost pole at t) with
-        the system verified unstable at t, or None if stable on the whole scan.
+        unstable one kept), then the bracket [stable, unstable] is shrunk to 1e-9
+        relative; returns (t, rightmost pole at t) with the system verified unstable
+        at t, or None if stable on the whole scan.
         """
         ts = t_hi * np.arange(1, n_scan + 1) / n_scan
-        lo, hi = 0.0, None
-        for t in ts:
-            if self.unstable(self.scaled(direction, t)):
-                hi = t
+        lo, hi, g_lo, g_hi, p_hi = 0.0, None, None, np.nan, complex(np.nan)
+        for t, (g, p) in zip(ts, self._scan(direction, ts), strict=True):
+            if g > 0:
+                hi, g_hi, p_hi = t, g, p
                 break
-            lo = t
+            lo, g_lo = t, g
         if hi is None:
             return None
-        for _ in range(n_bisect):
-            mid = 0.5 * (lo + hi)
-            if self.unstable(self.scaled(direction, mid)):
-                hi = mid
-            else:
-                lo = mid
+        if g_lo is None:  # lo = 0: the nominal system, the same on every ray
+            if self._growth0 is None:
+                self._growth0 = self.growth(self.zero())[0]
+            g_lo = self._growth0
+        return self._shrink(direction, lo, hi, g_lo, g_hi, p_hi, n_bisect)
+
+    def _shrink(self, direction, lo, hi, g_lo, g_hi, p_hi, n_iter: int):
+        """Bracket lo (stable) < hi (unstable) of the growth g shrunk to 1e-9·hi.
+
+        Regula falsi with the Illinois modification (Dowell & Jarratt 1971, BIT 11:
+        the retained end's value halved when one end moves twice in a row, which
+        makes the convergence superlinear), a bisection step where g is not finite
+        (ill-posed loop) or after three moves of the same end; every iterate is a
+        stability check, so hi stays verified unstable.
+        """
+        side, run = 0, 0
+        for _ in range(n_iter):
             if hi - lo <= 1e-9 * hi:
                 break
-        return float(hi), self.rightmost(self.scaled(direction, hi))
+            if np.isfinite(g_lo) and np.isfinite(g_hi) and g_hi > g_lo and run < 3:
+                t = hi - g_hi * (hi - lo) / (g_hi - g_lo)
+                # the secant point kept off the ends so that the bracket can close
+                pad = 0.25e-9 * hi
+                t = min(max(t, lo + pad), hi - pad)
+            else:
+                t, run = 0.5 * (lo + hi), 0
+            g, p = self.growth(self.scaled(direction, t))
+            if g > 0:
+                hi, g_hi, p_hi = t, g, p
+                run = run + 1 if side == 1 else 1
+                if side == 1:
+                    g_lo *= 0.5
+                side = 1
+            else:
+                lo, g_lo = t, g
+                run = run + 1 if side == -1 else 1
+                if side == -1:
+                    g_hi *= 0.5
+                side = -1
+        return float(hi), p_hi
 
     def real_directions(self, rng: np.random.Generator, n_random: int = 24) -> list[list[Value]]:
         """Sign vertices (up to 2^8) and random box-surface points of the real parameters.
@@ -289,6 +360,22 @@ class LoopModel:
             else:
                 out[atom.name] = complex(atom.from_normalized(complex(v)))
         return out
+
+
+def _rightmost(p: np.ndarray | None) -> complex:
+    """Rightmost of the poles p (inf: ill-posed, p None; −inf: no poles)."""
+    if p is None:
+        return complex(np.inf)
+    if p.size == 0:
+        return complex(-np.inf)
+    return complex(p[int(np.argmax(p.real))])
+
+
+def _growth(p: complex) -> tuple[float, complex]:
+    """(g, p) of :meth:`LoopModel.growth` for the rightmost pole p."""
+    if not np.isfinite(p.real):
+        return (float(np.sign(p.real) * np.inf) if p.real != 0 else -np.inf), p
+    return float(p.real - 1e-10 * max(abs(p), 1e-6)), p
 
 
 def _hinf_static_or_dyn(r: Realization) -> float:

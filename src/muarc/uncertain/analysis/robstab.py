@@ -18,7 +18,7 @@ supremum including ω = 0 (a real parameter moving a real pole through 0) and
   (full blocks realised as stable all-pass interpolants), from a search over
   the vertices and random directions of the real-parameter box, and from the
   real-pole crossings at ω = 0 (det(I − M(0)Δ) = 0); each candidate direction
-  is scanned and bisected to the smallest unstable scale, and a real-parameter
+  is scanned and its bracket shrunk to the smallest unstable scale, and a real-parameter
   destabiliser's direction is polished by a pattern search.
 
 The two bounds are independent certificates: neither is ever set to the other
@@ -35,8 +35,9 @@ import control as ct
 import numpy as np
 
 from muarc.robust.blocks import BlockStructure
+from muarc.robust.freqresp import default_omega
 from muarc.robust.mu.lower import lower_bound
-from muarc.robust.mu.sweep import default_grid, mu_upper_sweep
+from muarc.robust.mu.sweep import mu_upper_sweep
 from muarc.uncertain.analysis.destabilize import LoopModel
 from muarc.uncertain.errors import UncertainTypeError
 from muarc.uncertain.models.levels import at_level
@@ -47,7 +48,7 @@ __all__ = ["RobstabResult", "robstab"]
 
 #: relative widening of the computed sup of the μ upper bound: the rounding of the
 #: certificate's eigenvalue, and of the crossing frequency it is evaluated at (the
-#: destabiliser, whose pole gives that frequency, is bisected to 1e-9 relative)
+#: destabiliser, whose pole gives that frequency, is bracketed to 1e-9 relative)
 _ROUNDING = 1e-8
 
 
@@ -248,67 +249,15 @@ def robstab(
             f"rng: expected a numpy.random.Generator, found {type(rng).__name__}"
         )
     model = LoopModel(sys)
-    nominal = model.zero()
-    p_nom = model.poles(nominal)
     history: list[tuple[str, float, float, float]] = []
-    p_nom = np.zeros(0, complex) if p_nom is None else p_nom
-    if p_nom.size and np.max(p_nom.real) >= 0:
-        p = complex(p_nom[int(np.argmax(p_nom.real))])
-        return _result(
-            model,
-            0.0,
-            0.0,
-            abs(p.imag),
-            nominal,
-            p,
-            False,
-            np.zeros(0),
-            np.zeros(0),
-            "nominally unstable: margin 0",
-            history,
-            0,
-            t0,
-        )
-    if not sys.blocks:
-        return _result(
-            model,
-            np.inf,
-            np.inf,
-            np.nan,
-            None,
-            complex(np.nan),
-            True,
-            np.zeros(0),
-            np.zeros(0),
-            "no uncertainty: stable",
-            history,
-            0,
-            t0,
-        )
+    early = _trivial_cases(model, sys, history, t0)
+    if early is not None:
+        return early
     bs = BlockStructure.from_matlab(sys.blk)
-    best = _Best()
     # 1. real-parameter search: box directions and the ω = 0 crossings
-    t_cap = 10.0
-    for t_zero, v in model.zero_frequency_directions(rng):
-        if t_zero < min(best.t, t_cap) * 1.001:
-            best.offer(model.boundary(v, min(t_zero * 1.001, t_cap), n_scan=4), v, "ω = 0")
-    for v in model.real_directions(rng):
-        best.offer(model.boundary(v, min(best.t, t_cap)), v, "real-parameter box")
-    history.append(("parameter search", 0.0, best.t, abs(best.pole.imag)))
-    # a sharp destabiliser first: 1/size is the sweep's floor (fewer frequencies refined)
-    if _refine_real_direction(model, best):
-        history.append(("local search over the direction", 0.0, best.t, abs(best.pole.imag)))
+    best = _parameter_search(model, rng, history)
     # 2. μ upper bound over frequency
-    fixed = omega is not None
-    if fixed:
-        om = np.asarray(omega, dtype=float).ravel()
-        if om.size == 0 or np.any(om < 0) or np.any(np.isnan(om)):
-            raise UncertainTypeError("omega: expected non-negative frequencies (rad/s)")
-        levels, extra = 0, None
-    else:
-        om = np.append(default_grid(model.A, n_grid), np.inf)
-        levels = refine_levels
-        extra = [abs(best.pole.imag)] if np.isfinite(best.t) else None
+    om, levels, extra = _frequencies(model, omega, n_grid, refine_levels, best)
     mfun = _m11(model)
     sweep = mu_upper_sweep(
         mfun,
@@ -325,15 +274,94 @@ def robstab(
     lower = np.inf if peak <= 0 else 1.0 / peak
     history.append(("μ upper bound sweep", lower, best.t, sweep.peak_omega))
     # 3. μ lower bounds at the top frequencies → verified destabilisers
+    _lower_bound_candidates(model, mfun, sweep, bs, rng, best, lower, history)
+    upper = best.t
+    crit = abs(best.pole.imag) if np.isfinite(best.t) else sweep.peak_omega
+    return _result(
+        model,
+        lower,
+        upper,
+        crit,
+        best.vals,
+        best.pole,
+        True,
+        sweep.omega,
+        sweep.upper,
+        _status(lower, upper),
+        history,
+        sweep.n_full,
+        t0,
+    )
+
+
+def _trivial_cases(model: LoopModel, sys, history: list, t0: float) -> RobstabResult | None:
+    """The result of a nominally unstable system (margin 0) or one without uncertainty."""
+    nominal = model.zero()
+    p_nom = model.poles(nominal)
+    p_nom = np.zeros(0, complex) if p_nom is None else p_nom
+    empty = np.zeros(0)
+    if p_nom.size and np.max(p_nom.real) >= 0:
+        p = complex(p_nom[int(np.argmax(p_nom.real))])
+        return _result(
+            model, 0.0, 0.0, abs(p.imag), nominal, p, False, empty, empty,
+            "nominally unstable: margin 0", history, 0, t0,
+        )  # fmt: skip
+    if not sys.blocks:
+        return _result(
+            model, np.inf, np.inf, np.nan, None, complex(np.nan), True, empty, empty,
+            "no uncertainty: stable", history, 0, t0,
+        )  # fmt: skip
+    return None
+
+
+def _parameter_search(model: LoopModel, rng: np.random.Generator, history: list) -> _Best:
+    """Smallest destabiliser over the ω = 0 crossings and the box directions, polished.
+
+    A sharp destabiliser first: 1/size is the sweep's floor (fewer frequencies refined).
+    """
+    best = _Best()
+    t_cap = 10.0
+    for t_zero, v in model.zero_frequency_directions(rng):
+        if t_zero < min(best.t, t_cap) * 1.001:
+            best.offer(model.boundary(v, min(t_zero * 1.001, t_cap), n_scan=4), v, "ω = 0")
+    for v in model.real_directions(rng):
+        best.offer(model.boundary(v, min(best.t, t_cap)), v, "real-parameter box")
+    history.append(("parameter search", 0.0, best.t, abs(best.pole.imag)))
+    if _refine_real_direction(model, best):
+        history.append(("local search over the direction", 0.0, best.t, abs(best.pole.imag)))
+    return best
+
+
+def _frequencies(model: LoopModel, omega, n_grid: int, refine_levels: int, best: _Best):
+    """(initial frequency set, refinement levels, extra frequencies) of the μ sweep."""
+    if omega is not None:
+        om = np.asarray(omega, dtype=float).ravel()
+        if om.size == 0 or np.any(om < 0) or np.any(np.isnan(om)):
+            raise UncertainTypeError(
+                f"omega: expected non-negative frequencies (rad/s), found {_quote(om)}"
+            )
+        return om, 0, None
+    om = np.append(default_omega(model.A, n_grid, zero=True, zeta_max=0.3), np.inf)
+    extra = [abs(best.pole.imag)] if np.isfinite(best.t) else None
+    return om, refine_levels, extra
+
+
+def _quote(om: np.ndarray) -> str:
+    """At most ~200 characters of a frequency array, for an error message."""
+    text = np.array2string(om, precision=4, threshold=20)
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
+def _lower_bound_candidates(model, mfun, sweep, bs, rng, best: _Best, lower, history) -> None:
+    """Verified destabilisers from μ lower bounds at the top frequencies of the sweep."""
     t_before = best.t
     order = np.argsort(-sweep.upper)
     top = list(sweep.omega[order[:3]])
     if np.isfinite(best.t):
         top.append(abs(best.pole.imag))
     top_arr = np.unique(np.array(top, dtype=float))
-    up_top = np.interp(
-        top_arr, sweep.omega[np.isfinite(sweep.omega)], sweep.upper[np.isfinite(sweep.omega)]
-    )
+    fin = np.isfinite(sweep.omega)
+    up_top = np.interp(top_arr, sweep.omega[fin], sweep.upper[fin])
     low_val, low_delta = mu_lower_bounds(mfun(top_arr), bs, up_top, rng)
     for k, w in enumerate(top_arr):
         if low_val[k] <= 0:
@@ -347,7 +375,9 @@ def robstab(
     history.append(("μ lower bound candidates", lower, best.t, abs(best.pole.imag)))
     if best.t < t_before and _refine_real_direction(model, best):
         history.append(("local search over the direction", lower, best.t, abs(best.pole.imag)))
-    upper = best.t
+
+
+def _status(lower: float, upper: float) -> str:
     status = (
         "robustly stable for the stated ranges"
         if lower >= 1
@@ -360,22 +390,7 @@ def robstab(
     if lower > upper:
         # not expected (the crossing frequency is in the sweep); reported, never hidden
         status += f" (inconsistent: μ bound gave {lower:.9g} > verified {upper:.9g})"
-    crit = abs(best.pole.imag) if np.isfinite(best.t) else sweep.peak_omega
-    return _result(
-        model,
-        lower,
-        upper,
-        crit,
-        best.vals,
-        best.pole,
-        True,
-        sweep.omega,
-        sweep.upper,
-        status,
-        history,
-        sweep.n_full,
-        t0,
-    )
+    return status
 
 
 def _result(

@@ -34,13 +34,14 @@ import control as ct
 import numpy as np
 
 from muarc.robust.blocks import BlockStructure, ComplexFullBlock
+from muarc.robust.freqresp import default_omega
 from muarc.robust.mu.dg import (
     complex_relaxation,
     dg_upper_bound,
     fast_relaxation,
 )
 from muarc.robust.mu.safe import safe_upper
-from muarc.robust.mu.sweep import Sweep, default_grid
+from muarc.robust.mu.sweep import Sweep
 from muarc.robust.norms import hinfnorm
 from muarc.uncertain.analysis.destabilize import LoopModel
 from muarc.uncertain.analysis.robstab import RobstabResult, mu_lower_bounds, robstab
@@ -240,7 +241,8 @@ def _local_search(model: LoopModel, offer, current, max_rounds: int = 3) -> None
 
     Starts from the current best sample (its real values, clipped to [−1, 1]);
     every evaluated point is offered to the lower bound, so the result stays a
-    verified sample.  Interior worst cases (not at a vertex) occur e.g. when the
+    verified sample; ``offer`` returns the sample's peak gain (None outside the
+    ranges).  Interior worst cases (not at a vertex) occur e.g. when the
     stiffness moves a resonance along a filter's roll-off.
     """
     idx = model.real_idx
@@ -255,10 +257,8 @@ def _local_search(model: LoopModel, offer, current, max_rounds: int = 3) -> None
             def gain(x: float, base=base, i=i) -> float:
                 v = list(base)
                 v[i] = float(np.clip(x, -1.0, 1.0))
-                s = model.sample_system(v)
-                g = _peak_gain(s)[0]
-                offer(v)
-                return g
+                g = offer(v)  # the sample's peak gain, computed once
+                return _peak_gain(model.sample_system(v))[0] if g is None else g
 
             a, b = -1.0, 1.0
             x1, x2 = b - phi * (b - a), a + phi * (b - a)
@@ -343,62 +343,18 @@ def wcgain(
         sys, omega, rng=rng, n_grid=n_grid, prune_rtol=prune_rtol, refine_levels=refine_levels
     )
     history: list = [("robust stability", rs.lower, rs.upper, rs.critical_frequency)]
-    if not rs.nominal_stable or rs.upper < 1.0:
-        vals = [
-            rs.destabilizing_normalized.get(b.name, v)
-            for b, v in zip(model.blocks, nominal, strict=True)
-        ]
-        return _result(
-            model,
-            np.inf,
-            np.inf,
-            rs.critical_frequency,
-            vals,
-            rs.destabilizing_sample,
-            g_nom,
-            rs,
-            np.zeros(0),
-            np.zeros(0),
-            "not robustly stable within the ranges: the worst-case gain is infinite",
-            history,
-            t0,
-        )
-    if not sys.blocks:
-        return _result(
-            model,
-            g_nom,
-            g_nom,
-            w_nom,
-            nominal,
-            model.sample_system(nominal),
-            g_nom,
-            rs,
-            np.zeros(0),
-            np.zeros(0),
-            "no uncertainty: the nominal peak gain",
-            history,
-            t0,
-        )
+    early = _trivial_cases(model, sys, rs, g_nom, w_nom, history, t0)
+    if early is not None:
+        return early
     # lower bound: concrete samples within the ranges
-    best = (g_nom, w_nom, nominal)
-
-    def offer(vals) -> None:
-        nonlocal best
-        if model.size(vals) > 1.0 + 1e-9:
-            return
-        s = model.sample_system(vals)
-        g, w = _peak_gain(s)
-        if g > best[0]:
-            best = (g, w, vals)
-
+    worst = _Worst(model, g_nom, w_nom, nominal)
     for v in model.real_directions(rng):
-        offer(v)
-    _local_search(model, offer, lambda: best[2])
-    history.append(("parameter samples", best[0], np.inf, best[1]))
+        worst.offer(v)
+    _local_search(model, worst.offer, lambda: worst.vals)
+    history.append(("parameter samples", worst.gain, np.inf, worst.omega))
     # upper bound: worst-case gain sweep (needs robust stability for the ranges)
-    bs = BlockStructure.from_matlab(sys.blk)
     r = sys.realization
-    pb = GainProblem(bs, r.nz, r.nw, r.ny, r.nu)
+    pb = GainProblem(BlockStructure.from_matlab(sys.blk), r.nz, r.nw, r.ny, r.nu)
 
     def mfun(w: np.ndarray) -> np.ndarray:
         return freqresp(r.a, r.b, r.c, r.d, np.asarray(w, float))
@@ -406,46 +362,27 @@ def wcgain(
     if omega is not None:
         om, levels, extra = np.asarray(omega, float).ravel(), 0, None
     else:
-        om = np.append(default_grid(r.a, n_grid), np.inf)
+        om = np.append(default_omega(r.a, n_grid, zero=True, zeta_max=0.3), np.inf)
         levels = refine_levels
-        extra = [w for w in (best[1], w_nom) if np.isfinite(w)]
+        extra = [w for w in (worst.omega, w_nom) if np.isfinite(w)]
     sw = Sweep(mfun, pb, (r.nz + r.ny, r.nw + r.nu))
     hist = sw.search(om, extra, prune_rtol, 4, levels, 6, False)
     k = int(np.argmax(sw.up))
     upper = float(sw.up[k]) if rs.lower >= 1.0 else np.inf
-    history.append(("gain upper bound sweep", best[0], upper, float(sw.om[k])))
+    history.append(("gain upper bound sweep", worst.gain, upper, float(sw.om[k])))
     # μ lower-bound perturbation of M_γ at the peak frequencies
-    top = sw.om[np.argsort(-sw.up)[:3]]
-    top = top[np.isfinite(top)]
-    if top.size:
-        gam = np.interp(top, sw.om[np.isfinite(sw.om)], sw.up[np.isfinite(sw.om)])
-        Mg = pb._scaled(mfun(top), np.maximum(gam, 1e-12))
-        _, deltas = mu_lower_bounds(Mg, pb.bs, np.ones(top.size), rng)
-        for j, w in enumerate(top):
-            du = deltas[j][: r.nw, : r.nz]
-            vals, size = model.from_delta(du, float(w))
-            if size > 0:
-                offer(model.scaled(vals, 1.0 / max(size, 1.0)) if size > 1 else vals)
-    history.append(("μ lower-bound samples", best[0], upper, best[1]))
-    lower = best[0]
-    status = "worst-case gain bounds"
-    if rs.lower < 1.0:
-        status = "robust stability for the ranges not certified: upper bound infinite"
-    if lower > upper:
-        # never hidden by setting one bound to the other: with given frequencies the
-        # sample's peak can lie between them; otherwise a certificate is wrong
-        status += (
-            f" (the sampled peak gain {lower:.9g} exceeds the bound {upper:.9g} of the analysed "
-            "frequencies" + (": its frequency is not among them)" if omega is not None else ")")
-        )
+    _mu_lower_samples(model, pb, mfun, sw, r.nw, r.nz, rng, worst)
+    history.append(("μ lower-bound samples", worst.gain, upper, worst.omega))
+    lower = worst.gain
+    status = _status(lower, upper, rs.lower, omega is not None)
     history.extend(("sweep " + h[0], np.nan, h[1], h[2]) for h in hist)
     return _result(
         model,
         lower,
         upper,
-        best[1],
-        best[2],
-        model.sample_system(best[2]),
+        worst.omega,
+        worst.vals,
+        model.sample_system(worst.vals),
         g_nom,
         rs,
         sw.om,
@@ -454,6 +391,74 @@ def wcgain(
         history,
         t0,
     )
+
+
+class _Worst:
+    """Largest peak gain over the samples offered so far (each within the ranges)."""
+
+    def __init__(self, model: LoopModel, gain: float, omega: float, vals) -> None:
+        self.model, self.gain, self.omega, self.vals = model, gain, omega, vals
+
+    def offer(self, vals) -> float | None:
+        """Peak gain of the sample ``vals`` (kept if the largest); None outside the ranges."""
+        if self.model.size(vals) > 1.0 + 1e-9:
+            return None
+        g, w = _peak_gain(self.model.sample_system(vals))
+        if g > self.gain:
+            self.gain, self.omega, self.vals = g, w, vals
+        return g
+
+
+def _trivial_cases(model, sys, rs, g_nom, w_nom, history, t0) -> WcgainResult | None:
+    """The result when the ranges are not robustly stable (gain ∞) or without uncertainty."""
+    empty = np.zeros(0)
+    nominal = model.zero()
+    if not rs.nominal_stable or rs.upper < 1.0:
+        vals = [
+            rs.destabilizing_normalized.get(b.name, v)
+            for b, v in zip(model.blocks, nominal, strict=True)
+        ]
+        return _result(
+            model, np.inf, np.inf, rs.critical_frequency, vals, rs.destabilizing_sample,
+            g_nom, rs, empty, empty,
+            "not robustly stable within the ranges: the worst-case gain is infinite",
+            history, t0,
+        )  # fmt: skip
+    if not sys.blocks:
+        return _result(
+            model, g_nom, g_nom, w_nom, nominal, model.sample_system(nominal), g_nom, rs,
+            empty, empty, "no uncertainty: the nominal peak gain", history, t0,
+        )  # fmt: skip
+    return None
+
+
+def _mu_lower_samples(model, pb, mfun, sw, nw: int, nz: int, rng, worst: _Worst) -> None:
+    """Samples from the μ lower-bound perturbations of M_γ at the sweep's top frequencies."""
+    top = sw.om[np.argsort(-sw.up)[:3]]
+    top = top[np.isfinite(top)]
+    if not top.size:
+        return
+    gam = np.interp(top, sw.om[np.isfinite(sw.om)], sw.up[np.isfinite(sw.om)])
+    Mg = pb._scaled(mfun(top), np.maximum(gam, 1e-12))
+    _, deltas = mu_lower_bounds(Mg, pb.bs, np.ones(top.size), rng)
+    for j, w in enumerate(top):
+        vals, size = model.from_delta(deltas[j][:nw, :nz], float(w))
+        if size > 0:
+            worst.offer(model.scaled(vals, 1.0 / max(size, 1.0)) if size > 1 else vals)
+
+
+def _status(lower: float, upper: float, rs_lower: float, given_omega: bool) -> str:
+    status = "worst-case gain bounds"
+    if rs_lower < 1.0:
+        status = "robust stability for the ranges not certified: upper bound infinite"
+    if lower > upper:
+        # never hidden by setting one bound to the other: with given frequencies the
+        # sample's peak can lie between them; otherwise a certificate is wrong
+        status += (
+            f" (the sampled peak gain {lower:.9g} exceeds the bound {upper:.9g} of the analysed "
+            "frequencies" + (": its frequency is not among them)" if given_omega else ")")
+        )
+    return status
 
 
 def _result(model, lower, upper, crit, vals, sample, g_nom, rs, om, up, status, history, t0):
