@@ -43,7 +43,6 @@ BatchFunction = Callable[[Any, np.ndarray], dict]
 def default_workers() -> int:
     """One worker per core available to this process.
 
-
     Returns
     -------
     int
@@ -388,7 +387,6 @@ def open_executor(
         cluster without workers, or ``scheduler`` given without Dask installed.
     ValueError
         ``workers < 1``.
-
 
     Parameters
     ----------

@@ -73,7 +73,6 @@ def plot_scatter(
 
     ``params``: ``{name: (values, unit)}``; ``groups``: ``{label: boolean mask}``.
 
-
     Parameters
     ----------
     path : Path
@@ -152,7 +151,6 @@ def plot_heatmaps(
 
     ``panels``: ``{panel title: (median ratio, win fraction)}``, both of shape
     ``(len(y), len(x))``; a ratio < 1 (blue) means the first value is better.
-
 
     Parameters
     ----------

@@ -133,7 +133,6 @@ _PROVIDERS_LOADED = False
 def register_case(case: Case) -> Case:
     """Register ``case`` under ``case.name`` (a later registration replaces it).
 
-
     Parameters
     ----------
     case : Case
@@ -158,7 +157,6 @@ def register_case(case: Case) -> Case:
 
 def register_campaigns(folder: str | Path) -> None:
     """Ship every ``*.toml`` in ``folder`` as a campaign named after the file's stem.
-
 
     Parameters
     ----------
@@ -185,7 +183,6 @@ def load_providers() -> list[str]:
 
     A provider that fails to import is skipped (its name is returned with
     the error, ``"name: error"``), so one broken plug-in does not hide the others.
-
 
     Returns
     -------
@@ -262,7 +259,6 @@ def known_cases() -> list[str]:
 
 def shipped_campaigns() -> dict[str, Path]:
     """``{name: path}`` of every shipped campaign file, sorted by name.
-
 
     Returns
     -------

@@ -37,7 +37,6 @@ _MAX_GROUPS_BY_POINT = 8
 def columns(table) -> dict[str, np.ndarray]:
     """An Arrow table as ``{name: numpy array}`` (nulls of float columns as NaN).
 
-
     Parameters
     ----------
     table : pyarrow.Table
@@ -67,7 +66,6 @@ def _fmt_value(v: Any) -> str:
 
 def group_runs(spec: CampaignSpec, cols: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
     """``{label: boolean mask}`` of the runs of each group (see the module docstring).
-
 
     Parameters
     ----------
@@ -127,7 +125,6 @@ def summary_rows(
     """Per group: runs, diverged, failed, failure rate and quantiles of each report metric.
 
     Quantiles are over the runs that finished (display units of the case).
-
 
     Parameters
     ----------
@@ -190,7 +187,6 @@ def paired_comparison(spec: CampaignSpec, cols: Mapping[str, np.ndarray], metric
     Returns ``{"x": values, "y": values, "panels": {title: {"ratio": (ny, nx),
     "win": (ny, nx), "pairs": (ny, nx), "median_a": ..., "median_b": ...}}}``
     (numpy arrays); without a heat map, one 1×1 cell per panel.
-
 
     Parameters
     ----------
@@ -324,7 +320,6 @@ def _setting_text(spec: CampaignSpec, case: Case) -> list[str]:
 
 def write_report(out: Path, spec: CampaignSpec, case: Case, table) -> Path:
     """Write report.html, report.md, summary.json and figures/ into ``out``; returns the HTML.
-
 
     Parameters
     ----------

@@ -86,7 +86,6 @@ class PyarrowMissingError(MuarcError, ImportError):
 def require_pyarrow():
     """Import pyarrow (and pyarrow.parquet) or raise a clear error.
 
-
     Returns
     -------
     module
@@ -138,7 +137,6 @@ class FolderState:
 def read_manifest(folder: str | Path) -> dict:
     """The manifest of a campaign folder (``{}`` if there is none).
 
-
     Parameters
     ----------
     folder : str or Path
@@ -170,7 +168,6 @@ def read_manifest(folder: str | Path) -> dict:
 
 def write_manifest(folder: str | Path, data: dict) -> None:
     """Write the manifest atomically.
-
 
     Parameters
     ----------
@@ -255,7 +252,6 @@ def inspect_folder(out: str | Path, spec: CampaignSpec, resume: bool) -> FolderS
         ``out`` is a file; not empty and not a muarc campaign; a campaign of
         another spec; this campaign without ``resume``; or it holds more
         runs than ``spec`` asks for.
-
 
     Parameters
     ----------
@@ -357,7 +353,6 @@ def result_schema(spec: CampaignSpec, case: Case):
     Units of parameters and metrics are in each field's metadata (``unit``);
     the schema's metadata ``muarc.campaign`` holds the name and fingerprint.
 
-
     Parameters
     ----------
     spec : CampaignSpec
@@ -449,7 +444,6 @@ def read_results(folder: str | Path):
     ------
     CampaignFolderError
         No results dataset in ``folder``.
-
 
     Parameters
     ----------

@@ -45,7 +45,6 @@ def pid_controller(
         Anti-windup tracking time constant (s); default ``sqrt(kd/ki)``;
         ``inf`` disables anti-windup.
 
-
     Returns
     -------
     DiscreteLTI

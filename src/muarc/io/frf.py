@@ -284,7 +284,6 @@ def read_frf(path: str | os.PathLike) -> FRFData:
         Any problem with the content, naming the line or the column.
     FileNotFoundError
 
-
     Parameters
     ----------
     path : str or PathLike

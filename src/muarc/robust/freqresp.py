@@ -19,7 +19,6 @@ __all__ = ["closed_loop_response", "default_omega", "freqresp_arrays", "pole_ban
 def freqresp_arrays(a, b, c, d, omega: np.ndarray) -> np.ndarray:
     """Frequency response C (jωI − A)⁻¹ B + D, shape (nw, ny, nu).
 
-
     Parameters
     ----------
     a, b, c, d : array_like
@@ -54,7 +53,6 @@ def closed_loop_response(
     p_resp: np.ndarray, k_resp: np.ndarray, nmeas: int, ncont: int
 ) -> np.ndarray:
     """Fl(P, K)(jω) = P11 + P12 K (I − P22 K)⁻¹ P21 from frequency responses.
-
 
     Parameters
     ----------

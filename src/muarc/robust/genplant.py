@@ -35,7 +35,6 @@ Arrays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 def ss_arrays(sys) -> Arrays:
     """(A, B, C, D) as float arrays of a StateSpace/TransferFunction/array (static gain).
 
-
     Parameters
     ----------
     sys : control.StateSpace, control.TransferFunction or array_like
@@ -75,7 +74,6 @@ def lft_lower_arrays(p: Arrays, k: Arrays, nmeas: int, ncont: int) -> Arrays:
     ------
     PartitionError
         If sizes do not match or the loop ``I - D22 Dk`` is singular (ill-posed).
-
 
     Parameters
     ----------
@@ -150,7 +148,6 @@ def upper_lft(P, Delta, n_out: int | None = None, n_in: int | None = None) -> ct
         ``n_in x n_out`` (rows = number of closed inputs of P).
     n_out, n_in : int
         Number of first outputs (z_1) and first inputs (w_1) of a StateSpace P.
-
 
     Returns
     -------
@@ -326,7 +323,6 @@ def build_generalized_plant(
         External output signal names in channel order.
     connections : optional
         Passed to ``control.interconnect`` (default: connect by signal name).
-
 
     Returns
     -------

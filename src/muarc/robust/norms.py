@@ -59,7 +59,6 @@ def hinfnorm_arrays(a, b, c, d, *, stable: bool | None = None, rtol: float = 1e-
 
     ``stable=True`` skips the stability test; ``(inf, nan)`` if unstable.
 
-
     Parameters
     ----------
     a, b, c, d : array_like

@@ -129,7 +129,6 @@ def refine_grid(omega: np.ndarray, poles: np.ndarray, zeta_max: float = 0.3) -> 
     peak of half-power width about ``2 |Re p|``; points are placed at
     ``w_d + k |Re p|``, ``k = -3 .. 3`` (inside the grid's span only).
 
-
     Parameters
     ----------
     omega : ndarray
@@ -178,7 +177,6 @@ def exact_rs_peak(
     over all ω is the H∞ norm of M_11 = Fl(P, K) restricted to the uncertainty
     channels (Hamiltonian bisection, :func:`muarc.robust.norms.hinfnorm`).
     Returns None for other structures; ``(inf, nan)`` if the loop is unstable.
-
 
     Parameters
     ----------

@@ -362,7 +362,6 @@ def smooth_back_and_forth(
     m/s); ``travel`` in m, ``dwell`` at each end in s.  Returns ``(yd, vd, ad)``
     sampled at ``fs``.
 
-
     Parameters
     ----------
     fs : float

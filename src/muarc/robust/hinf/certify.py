@@ -74,7 +74,6 @@ def _max_real(acl: np.ndarray) -> float:
 def loop_is_stable(p_arrays, kk, ny: int, nu: int) -> tuple[bool, float]:
     """``(stable, max Re pole)`` of ``Fl(P, K)`` (False for an ill-posed loop).
 
-
     Parameters
     ----------
     p_arrays : tuple of ndarray
@@ -112,7 +111,6 @@ def loop_norm(a, b, c, d) -> tuple[float, float]:
 
     Falls back to :func:`muarc.robust.norms.hinfnorm_hamiltonian` if AB13DD
     reports a failure.
-
 
     Parameters
     ----------
@@ -241,7 +239,6 @@ def certify_loop(p_arrays, kk, ny: int, nu: int, refine: bool = False) -> LoopCe
     is re-read with :func:`sigma_max_refined` (near both AB13DD peaks and the
     largest points of a sweep, then a local ascent) and ``achieved`` is at least
     that value: on an ill-conditioned loop AB13DD can read the peak low.
-
 
     Parameters
     ----------

@@ -113,7 +113,6 @@ def _lqg_balance(a, b1, b2, c1, c2):
 def recoordinate(p: Scaled, r: np.ndarray) -> Scaled | None:
     """Plant in coordinates x = T x~ with T = U |L|^(1/4) (R = U L U'): eig(R~) ~ sqrt(eig R).
 
-
     Parameters
     ----------
     p : Scaled
@@ -159,7 +158,6 @@ def recoordinate(p: Scaled, r: np.ndarray) -> Scaled | None:
 
 def null_basis(m, n_rows):
     """Orthonormal basis (n_rows x k) of ker(m).
-
 
     Parameters
     ----------

@@ -19,7 +19,6 @@ __all__ = ["balance_states", "jw_axis_mask", "jw_rank_drop", "pbh_rank_drop", "s
 def balance_states(a, b, c):
     """Diagonal state scaling ``(D^-1 A D, D^-1 B, C D)`` balancing ``[A B; C 0]``.
 
-
     Parameters
     ----------
     a, b, c : ndarray
@@ -65,7 +64,6 @@ def jw_axis_mask(a: np.ndarray, ev: np.ndarray | None = None) -> tuple[np.ndarra
     pole at +1e-3 next to a pole at -1e6 (error ~1e-10) is not; the second
     term takes modes damped below 1e-8 as undamped.
 
-
     Parameters
     ----------
     a : ndarray
@@ -105,7 +103,6 @@ def shift_jw_poles(a, shift):
     The eigenvalues selected are those of :func:`jw_axis_mask`; ``Z1`` is an
     orthonormal basis of their invariant subspace (ordered real Schur form).
     Default ``eps`` (``shift=None``): 1e-3 x the smallest nonzero |eigenvalue|.
-
 
     Parameters
     ----------
@@ -174,7 +171,6 @@ def pbh_rank_drop(a, m, side):
     of a stiff plant is not mistaken for an unstable one).  Returns None if
     every such mode passes.
 
-
     Parameters
     ----------
     a : ndarray
@@ -232,7 +228,6 @@ def jw_rank_drop(a, m, side):
     eigenvector test ``||m v|| <= 1e-6 ||m||`` (``||v|| = 1``): with fast
     D-scale zeros (~1e6 rad/s) ``||a||`` is so large that the singular-value test
     alone flags a weakly but genuinely observable integrator.
-
 
     Parameters
     ----------

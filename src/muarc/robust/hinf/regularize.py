@@ -71,7 +71,6 @@ class Regularization:
 def freq_scale(a, b, c, d) -> float:
     """Median over the plant's frequency range of sigma_max(C (jwI - A)^-1 B + D).
 
-
     Parameters
     ----------
     a, b, c, d : ndarray
@@ -109,7 +108,6 @@ def augment(arrays, ny: int, nu: int, reg: Regularization, rel: float):
     """Plant with the regularising channels of ``reg`` at relative size ``rel``.
 
     Channel order: inputs ``[w, w_eps, w_x, u]``, outputs ``[z, z_eps, z_x, y]``.
-
 
     Parameters
     ----------
@@ -212,7 +210,6 @@ def plan_regularization(arrays, ny: int, nu: int, defects) -> tuple[Regularizati
     u / w channels alone leave an imaginary-axis zero, and only along the modes
     that cause it (an identity would also disturb the well-posed modes, e.g. a
     slow pole, and make gamma_eps scale like 1 / eps).
-
 
     Parameters
     ----------

@@ -125,7 +125,6 @@ def _jw_zero_defects(a, b1, b2, c1, c2, nw, nz, nu, ny):
 def regularity_defects(a, b, c, d, ny, nu, balance=True) -> list[HinfAssumptionError]:
     """Every violated regularity assumption (rank D12, rank D21, jw zeros of P12 / P21).
 
-
     Parameters
     ----------
     a, b, c, d : ndarray
@@ -164,7 +163,6 @@ def prepare_problem(arrays, ny, nu, shift, balance, check_jw=True) -> HinfProble
 
     ``check_jw=False`` skips the (tolerance-based) imaginary-axis-zero tests, for
     an attempt on a nearly singular problem.
-
 
     Parameters
     ----------
@@ -226,7 +224,6 @@ def prepare_problem(arrays, ny, nu, shift, balance, check_jw=True) -> HinfProble
 
 def riccati_test(pr: HinfProblem, g: float):
     """Glover-Doyle existence test at gamma = g; returns (ok, reason, data).
-
 
     Parameters
     ----------
@@ -293,7 +290,6 @@ def riccati_test(pr: HinfProblem, g: float):
 
 def riccati_controller(pr: HinfProblem, g: float, dat) -> tuple:
     """Central controller (ZDG Thm. 17.1 with Q = 0), original u/y coordinates.
-
 
     Parameters
     ----------
@@ -368,7 +364,6 @@ def slycot_solve(pr: HinfProblem, g: float):
 
     Returns ``(ok, reason, (ak, bk, ck, dk))``; ``ok`` needs the SB10FD
     controller to stabilise the plant it was computed for.
-
 
     Parameters
     ----------

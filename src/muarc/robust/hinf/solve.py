@@ -217,7 +217,6 @@ def regular_solve(syn, orig, ny, nu, method, shift, balance, gamma_tol, gmin, gm
     tests are skipped (an attempt on a nearly singular problem; the search then
     gives up at 1e8 x its start).
 
-
     Parameters
     ----------
     syn, orig : tuple of ndarray

@@ -50,7 +50,6 @@ def batched_bfgs(
     target : optional true value (scalar or one per problem) at or below which a
         problem ends: good enough for the caller.
 
-
     Returns
     -------
     BfgsState

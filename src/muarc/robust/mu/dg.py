@@ -38,7 +38,6 @@ __all__ = [
 def complex_relaxation(bs: BlockStructure) -> BlockStructure:
     """Every real scalar block δ·I_k replaced by a complex scalar (a larger Δ set).
 
-
     Parameters
     ----------
     bs : BlockStructure
@@ -59,7 +58,6 @@ def complex_relaxation(bs: BlockStructure) -> BlockStructure:
 
 def fast_relaxation(bs: BlockStructure) -> BlockStructure:
     """Real → complex, and repeated scalars k > 1 → full k×k blocks (cheapest valid bound).
-
 
     Parameters
     ----------
@@ -91,7 +89,6 @@ def fixed_scaling_bound(
     M: np.ndarray, D_left: np.ndarray, D_right: np.ndarray, G: np.ndarray | None
 ) -> np.ndarray:
     """β(D, G) for a stack M (nw, n, m) and scalings broadcastable to it (see module doc).
-
 
     Parameters
     ----------

@@ -104,7 +104,6 @@ def g_step_bound(
     -------
     (beta, D_left, D_right, G) with G in the coordinates of M.
 
-
     Parameters
     ----------
     M : ndarray

@@ -87,7 +87,6 @@ def _feasible(cp, M: np.ndarray, bs: BlockStructure, beta: float, solver: str | 
 def lmi_feasible(M: np.ndarray, blk, beta: float, solver: str | None = "CLARABEL") -> bool:
     """True if the D,G LMI certifies μ(M) ≤ β (one cvxpy solve).
 
-
     Parameters
     ----------
     M : ndarray

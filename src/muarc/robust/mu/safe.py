@@ -35,7 +35,6 @@ def safe_upper(M: np.ndarray, bs: BlockStructure) -> UpperBound:
     one frequency at a time, and a frequency that still fails gets the plain
     bound μ ≤ σ̄(M) with D = I, G = 0.  Non-finite results are replaced likewise.
 
-
     Parameters
     ----------
     M : ndarray

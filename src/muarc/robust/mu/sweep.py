@@ -552,7 +552,6 @@ def mu_upper_sweep(
     -------
     SweepResult
 
-
     Examples
     --------
     >>> import numpy as np

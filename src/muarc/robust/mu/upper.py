@@ -62,7 +62,6 @@ def osborne_log_scales(M: np.ndarray, bs: BlockStructure, sweeps: int = 8) -> np
     Minimises Σ_ij e^{2(s_i − s_j)} ‖M_ij‖_F² by exact coordinate steps
     e^{4 s_i} = Σ_j e^{2 s_j} B_ji² / Σ_j e^{−2 s_j} B_ij²  (j ≠ i).
 
-
     Parameters
     ----------
     M : ndarray
@@ -487,7 +486,6 @@ def complex_upper_bound(
     tol : relative tolerance of the bound (two blocks: 1e-4·tol is the final
           Newton step, golden section: the log d interval).
     max_iter : BFGS iterations per smoothing stage.
-
 
     Returns
     -------

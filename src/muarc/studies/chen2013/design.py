@@ -287,7 +287,6 @@ def design_mu_controller(
         The target is not met even at ``rho_bounds[0]`` by the full-order design,
         or no reduced controller meets it and stabilises the twin and ``P``.
 
-
     Examples
     --------
     The design runs D-K iterations on the paper's 12-state plant (minutes), so it is

@@ -268,7 +268,6 @@ def identify_twin(
     -------
     TwinIdentification
 
-
     Examples
     --------
     The smallest run still takes a few seconds (FRF at 10 kHz, structured fit,

@@ -91,7 +91,6 @@ def twin_measurements() -> TwinMeasurements:
 def frf_export(d: TwinMeasurements) -> FRFData:
     """What a plain ``freq_hz,re,im`` export of the measurement holds (no variances).
 
-
     Parameters
     ----------
     d : TwinMeasurements
@@ -126,7 +125,6 @@ def write_twin_measurements(folder: str | Path, *, force: bool = False) -> list[
     -------
     list of Path
         The two files written.
-
 
     Examples
     --------

@@ -225,7 +225,6 @@ def monte_carlo(
     ValueError
         A draw the twin rejects (e.g. a negative mass).
 
-
     Examples
     --------
     Two shortened (2 s) runs of the low-speed C1 case:

@@ -42,7 +42,6 @@ def comparison_rows(results: dict[str, Any]) -> list[list[str]]:
 
     ``results`` is the content of ``results.json``.
 
-
     Parameters
     ----------
     results : dict
@@ -164,7 +163,6 @@ def build_report(folder: Path, study: Any, *, twin: Any, cfg: Any) -> tuple[Path
     study : muarc.studies.chen2013.steps.StudyResults
     twin : DigitalTwin
     cfg : ReproduceConfig
-
 
     Returns
     -------

@@ -370,7 +370,6 @@ def reproduce(
     muarc.outputs.OutputError
         ``out_dir`` refused or not writable (raised before any work).
 
-
     Examples
     --------
     The whole study (identification, μ design, all cases) takes minutes, so it is

@@ -124,7 +124,6 @@ def append(parts: Sequence[Realization]) -> Realization:
     Channel order of the result: inputs [w_1 … w_k, u_1 … u_k], outputs
     [z_1 … z_k, y_1 … y_k].
 
-
     Parameters
     ----------
     parts : sequence of Realization
@@ -176,7 +175,6 @@ def connect(
     IllPosedError
         If the algebraic loop ``I − Q D_yu`` is singular.
 
-
     Parameters
     ----------
     r : Realization
@@ -219,7 +217,6 @@ def connect(
 def permute(r: Realization, w_perm: np.ndarray, z_perm: np.ndarray) -> Realization:
     """Reorder the Δ channels: new w_k = old w[w_perm[k]], new z_k = old z[z_perm[k]].
 
-
     Parameters
     ----------
     r : Realization
@@ -259,7 +256,6 @@ def close_inputs(r: Realization, w_idx: np.ndarray, z_idx: np.ndarray, K: np.nda
     ------
     IllPosedError
         If ``I − D_zw[z_idx, w_idx] K`` is singular (the LFT is not defined there).
-
 
     Parameters
     ----------
@@ -310,7 +306,6 @@ def close_inputs(r: Realization, w_idx: np.ndarray, z_idx: np.ndarray, K: np.nda
 
 def lower_lft(r: Realization, w_idx, z_idx, k: Realization) -> Realization:
     """Close w[w_idx] = K z[z_idx] with a dynamic K (states appended after R's).
-
 
     Parameters
     ----------
@@ -366,7 +361,6 @@ def inverse(r: Realization) -> Realization:
     With D_yu invertible, y = C_y x + D_yw w + D_yu u gives
     u = D_yu⁻¹ (y − C_y x − D_yw w); substitute into the state and z equations.
 
-
     Parameters
     ----------
     r : Realization
@@ -404,7 +398,6 @@ def inverse(r: Realization) -> Realization:
 def static_value(r: Realization, delta: np.ndarray) -> np.ndarray:
     """F_u(D, Δ) for a static realisation and a full (nw × nz) Δ matrix.
 
-
     Parameters
     ----------
     r : Realization
@@ -437,7 +430,6 @@ def static_value(r: Realization, delta: np.ndarray) -> np.ndarray:
 
 def freqresp(a, b, c, d, omega: np.ndarray) -> np.ndarray:
     """(nw, p, m) complex response C (jωI − A)⁻¹ B + D; ω = inf gives D.
-
 
     Parameters
     ----------
@@ -514,7 +506,6 @@ def reduce_scalar_channels(
     other rows/columns of [[A, B], [C, D]] (states and other Δ channels
     included) as its outputs/inputs.  Returns the reduced realisation with the
     block's channels moved to the end of the Δ channels and its new size.
-
 
     Examples
     --------

@@ -34,7 +34,6 @@ def _allpass_factor(phase: float, w0: float) -> tuple[float, float]:
 def allpass_vector(v: np.ndarray, w0: float) -> Realization:
     """Column n×1 stable system F(s) with F(jω₀) = v and |F_i(jω)| = |v_i| for all ω.
 
-
     Parameters
     ----------
     v : ndarray
@@ -83,7 +82,6 @@ def interpolating_delta(delta0: np.ndarray, w0: float) -> Realization:
     ω₀ = 0 or inf (or a real Δ₀) gives the constant real Δ₀.  A Δ₀ of higher rank
     is realised from its leading singular triple (σ̄ unchanged, Δ(jω₀) equal to
     that rank-one part).
-
 
     Parameters
     ----------
@@ -135,7 +133,6 @@ def random_ltidyn(
     The gain is ``bound·u`` with u uniform on [0, 1]; the direction is a random
     real matrix of unit spectral norm; ``order`` = 1 multiplies it by
     ±(α − s)/(α + s) with α log-uniform on [wmin, wmax] (order 0: static).
-
 
     Parameters
     ----------

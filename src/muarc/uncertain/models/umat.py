@@ -359,7 +359,6 @@ def assemble(rows: Sequence[Sequence[Any]]) -> UMat:
     All pieces of one block row must have the same number of rows, all pieces of
     one block column the same number of columns.
 
-
     Parameters
     ----------
     rows : sequence of sequence

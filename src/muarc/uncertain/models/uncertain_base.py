@@ -82,7 +82,6 @@ class DeltaBlock:
 def merge_atoms(*groups: dict[str, Atom]) -> dict[str, Atom]:
     """Union of name → atom maps; two different atoms with one name are an error.
 
-
     Parameters
     ----------
     *groups : dict
@@ -128,7 +127,6 @@ def canonical(
     r: Realization, blocks: tuple[DeltaBlock, ...], reduce: bool = True
 ) -> tuple[Realization, tuple[DeltaBlock, ...]]:
     """Merge, reduce and sort the Δ blocks of ``r`` (see the module docstring).
-
 
     Parameters
     ----------

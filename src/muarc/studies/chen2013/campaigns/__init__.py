@@ -188,7 +188,6 @@ def run_paper(settings: Mapping[str, Any], params: Mapping[str, float], seed: in
     name or, after :func:`prepare_paper`, a DiscreteLTI); measurement noise
     (``noise_std > 0``) is drawn from ``numpy.random.default_rng([seed, 1])``.
 
-
     Parameters
     ----------
     settings : mapping

@@ -77,7 +77,6 @@ def synthesised_controller(cache_dir: str | Path | None, quick: bool = False) ->
     -------
     control.StateSpace
 
-
     Examples
     --------
     Without a cached controller this runs the study's μ-synthesis (minutes), so it
