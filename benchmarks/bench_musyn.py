@@ -14,10 +14,17 @@ fine grid (2000 points, 1e-8 ... 1e3 rad/s).  Reference: Skogestad & Postlethwai
 (2005) section 8.12.4 and their companion file Sec8_124.m (2008): the mu-optimal
 D-scale of Lundstrom gives mu = 0.974 (mu < 1: robust performance), which the
 same controller also meets for the full block (0.9739 checked with mussv).
-Result: the defaults give 1.0096 after 10 iterations (the former
-one-step stopping rule stopped at 1.025); plain D-K gains one K-step gamma-bisection
-step (about 0.06 %) per one or two iterations there, and crosses 1 only at iteration 31
-(grid 1e-6 ... 1e3 rad/s, 150 points, auto_tol 0.005, max_d_order 6: 0.99932).
+Result (2026-12-22, 2 shared cores, load average 3.6): the defaults give mu = 0.97923
+(mussv on the fine grid: 0.9792345) at iteration 7; the 8th keeps that controller
+(status "converged"), 8.7 s in all.  Per iteration: 1.1799, 1.0343, 1.0278, 1.0193,
+1.0039, 0.99187, 0.97923.  Classical D-K (one D candidate per iteration) locks there:
+the gamma-optimal K-step makes the scaled loop flat at the low-frequency plateau with
+the D it was given, so the next optimal D barely moves (1.0096 after 10 iterations,
+about 22 s at load 3-4; mu < 1 only at iteration 31 on 1e-6 ... 1e3 rad/s with
+auto_tol 0.005, max_d_order 6).  The over-relaxed D candidate (alpha times the D-step
+where mu is within 1 % of its peak, alpha doubled while it wins) unlocks it.  Second
+problem with the same change: 1.1798, 1.0296, 1.0243 (classical D-K: 1.0256 at
+iteration 3), 4.9 s (classical 4.1 s).
 Usage:  python benchmarks/bench_musyn.py [--no-dkpy]
 """
 
@@ -159,7 +166,7 @@ def main() -> None:
           "(companion file of the book: 1.1798, 1.0275, 1.0207)")  # fmt: skip
     print("distillation, full block, defaults: mu per iteration:",
           ", ".join(f"{h.mu_peak:.5g}" for h in res3.history),
-          "(goal < 1; book 0.974)")  # fmt: skip
+          "(goal < 1; Lundstrom's mu-optimal D: 0.974)")  # fmt: skip
     print(f"\n{'problem':14s}{'method':24s}{'time [s]':>10s}{'mussv mu':>11s}{'order':>6s}  note")
     for prob, name, t, m, n, err in rows:
         print(f"{prob:14s}{name:24s}{t:10.3f}{m:11.7g}{n:6d}  {err}")

@@ -15,6 +15,7 @@ from muarc.robust.dk.dfit import (
     fit_d_scales,
     fit_d_scales_auto,
     fit_magnitude,
+    refit_d_scales,
     scaled_peak,
 )
 
@@ -161,3 +162,44 @@ def test_order_search_with_tol_equals_the_fit_of_that_order():
     # unreachable tol: the order of smallest error
     best = int(np.argmin(errs[:3]))
     assert fit_magnitude(W, mag, 2, weights=wts, tol=0.0).order == best
+
+
+def test_auto_fit_is_the_fixed_order_fit_of_its_order():
+    # fit_d_scales_auto grows each block's D once for all orders; with a tolerance no
+    # order meets it returns the fixed-order fit of the lowest fitted-D peak (identical
+    # parameters: the growth is deterministic)
+    from muarc.robust.blocks import BlockStructure
+    from muarc.robust.mu.upper import complex_upper_bound
+
+    w = np.logspace(-2, 2, 25)
+    M = np.stack([np.array([[0.0, 4.0 / (1 + 1j * x)], [1.0 + 1j * x, 0.5]]) for x in w])
+    blk = [[1, 1], [1, 1]]
+    ub = complex_upper_bound(M, BlockStructure.from_matlab(blk))
+    fixed = [fit_d_scales(w, ub.d_scales, blk, n, M=M) for n in range(3)]
+    ref = fixed[0]
+    for f in fixed[1:]:
+        ref = f if f.scaled_peak < ref.scaled_peak * (1 - 1e-9) else ref
+    auto = fit_d_scales_auto(w, ub.d_scales, blk, M, ub.upper, tol=-1.0, max_order=2)
+    assert auto.orders == ref.orders and auto.scaled_peak == ref.scaled_peak
+    assert auto.fits[0]._sections == ref.fits[0]._sections
+    # a tolerance met: the lowest order within it
+    tol = 0.5 * (fixed[0].scaled_peak + fixed[1].scaled_peak) / float(ub.upper.max()) - 1.0
+    assert fixed[1].scaled_peak <= (1 + tol) * ub.upper.max() < fixed[0].scaled_peak
+    loose = fit_d_scales_auto(w, ub.d_scales, blk, M, ub.upper, tol=tol, max_order=2)
+    assert loose.orders == (1, 0) and loose.scaled_peak == fixed[1].scaled_peak
+
+
+def test_refit_keeps_the_orders_and_moves_to_the_new_data():
+    # refit_d_scales: one local solve from the previous fit, same orders, fits new data
+    mag = np.abs(_known_d()(1j * W))
+    blk = [[1, 1], [1, 1]]
+    start = fit_d_scales(W, np.c_[mag, np.ones_like(W)], blk, 3)
+    new = mag * np.sqrt(1 + (W / 30.0) ** 2) / np.sqrt(1 + (W / 33.0) ** 2)  # a 3 % nudge
+    got = refit_d_scales(W, np.c_[new, np.ones_like(W)], blk, start)
+    ref = fit_d_scales(W, np.c_[new, np.ones_like(W)], blk, 3)
+    assert got.orders == (3, 0)
+    # the local solve reaches the optimum of the full order-3 fit (least-squares tolerance)
+    assert got.fit_errors[0] == pytest.approx(ref.fit_errors[0], rel=1e-6)
+    assert np.max(np.abs(np.log(np.abs(got.fits[0](W)) / new))) < 0.02  # optimum: 0.016
+    with pytest.raises(DFitError, match="start has 2 D-scales, blk has 3 blocks"):
+        refit_d_scales(W, np.ones((W.size, 3)), [[1, 1], [1, 1], [1, 1]], start)

@@ -337,15 +337,16 @@ def test_patience_sets_how_many_iterations_confirm_convergence():
         musyn(P, 1, 1, BLK, OMEGA, patience=0)
 
 
-@pytest.mark.slow  # 10 D-K iterations with the defaults (22-state K-steps): > 10 s
+@pytest.mark.slow  # 8 D-K iterations with the defaults (22-state K-steps, two D fits each)
 def test_distillation_full_block_defaults():
     # Skogestad & Postlethwaite (2005), sec. 8.12.4 with a full 2x2 complex input
     # uncertainty block: Lundstrom's mu-optimal D gives mu = 0.974 (test above; the same
-    # controller gives 0.9739 for the full block too), so mu < 1 is achievable.  Plain
-    # D-K creeps there: with the defaults (10 iterations) mu = 1.0096 (the former
-    # one-step stopping rule stopped at 1.025); a 40-iteration run on 1e-6..1e3 rad/s
-    # crosses 1 only at iteration 31.  The mu of the returned loop is re-checked by
-    # mussv on a fine grid well beyond the D-K grid (the D-K grid holds the peak).
+    # controller gives 0.9739 for the full block too), the book's D-K with 4th-order fits
+    # 1.0207 after 3 iterations.  Classical D-K locks here (each K-step makes the scaled
+    # loop flat at the low-frequency plateau with the D it was given, so the next optimal
+    # D barely moves: 1.0096 after 10 iterations, mu < 1 only at iteration 31); the
+    # over-relaxed D candidate of the D-step reaches mu < 1 with the defaults.  The mu of
+    # the returned loop is re-checked by mussv on a fine grid well beyond the D-K grid.
     from muarc.robust.dk.musyn import closed_loop_response, freqresp_arrays
     from muarc.robust.mu.mussv import mussv
 
@@ -358,4 +359,5 @@ def test_distillation_full_block_defaults():
                              2, 2)  # fmt: skip
     mu = float(np.max(mussv(M, blk, lower=False).upper))
     assert mu == pytest.approx(res.mu_peak, rel=1e-3)
-    assert mu < 1.012
+    assert mu < 1.0  # robust performance, within 0.5 % of the mu-optimal 0.974
+    assert res.mu_peak == min(h.mu_peak for h in res.history)

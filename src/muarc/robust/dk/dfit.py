@@ -35,6 +35,14 @@ from scipy.optimize import least_squares
 
 from muarc.errors import MuarcError
 from muarc.robust.blocks import BlockStructure
+from muarc.robust.dk.dfit_kernels import (
+    LN_ZETA_MAX,
+    LN_ZETA_MIN,
+    ROOT_BAND,
+    build_sections,
+    grow_order,
+    logmag_and_jac,
+)
 
 __all__ = [
     "DFitError",
@@ -44,79 +52,13 @@ __all__ = [
     "fit_d_scales",
     "fit_d_scales_auto",
     "fit_magnitude",
+    "refit_d_scales",
     "scaled_peak",
 ]
 
 
 class DFitError(MuarcError, ValueError):
     """Bad data or options for a D-scale fit."""
-
-
-# bounds of the biquad damping ratio: roots of s² + 2ζω₀s + ω₀² stay within
-# ω₀/(4 ζ_max) … 4 ζ_max ω₀ (real case) or are lightly damped down to ζ_min
-_LN_ZETA_MIN = float(np.log(0.02))
-_LN_ZETA_MAX = float(np.log(30.0))
-# poles/zeros (and ω₀) are kept within [ω_min/10, 10 ω_max] of the data
-_BAND = 10.0
-
-
-# ----------------------------------------------------------------------------
-# parametrisation: theta = [ln k, (ln z, ln p) if odd, (ln ω₀n, ln ζn, ln ω₀d, ln ζd)*]
-# frequencies are normalised by w_c (the geometric centre of the data).
-# ----------------------------------------------------------------------------
-def _n_params(order: int) -> int:
-    return 1 + 2 * (order % 2) + 4 * (order // 2)
-
-
-def _logmag_and_jac(theta: np.ndarray, order: int, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """ln|D(jx)| and its Jacobian w.r.t. theta for normalised frequencies x.
-
-    A biquad s² + 2ζω₀s + ω₀² is parametrised by (ln ω₀, ln ζ); with ζ and ω₀
-    bounded its roots stay within a known band (no drift to s = 0 or ∞).
-    """
-    x2 = x * x
-    val = np.full_like(x, theta[0])
-    jac = np.zeros((x.size, theta.size))
-    jac[:, 0] = 1.0
-    j = 1
-    if order % 2:
-        for sign in (1.0, -1.0):  # zero then pole: 0.5 ln(x² + z²)
-            z = np.exp(theta[j])
-            q = x2 + z * z
-            val += sign * 0.5 * np.log(q)
-            jac[:, j] = sign * z * z / q
-            j += 1
-    for _ in range(order // 2):
-        for sign in (1.0, -1.0):  # 0.5 ln((b − x²)² + a² x²), a = 2ζω₀, b = ω₀²
-            w0 = np.exp(theta[j])
-            a = 2.0 * np.exp(theta[j + 1]) * w0
-            b = w0 * w0
-            re = b - x2
-            q = re * re + a * a * x2
-            val += sign * 0.5 * np.log(q)
-            d_lna = a * a * x2 / q
-            d_lnb = b * re / q
-            jac[:, j] = sign * (d_lna + 2.0 * d_lnb)  # ln a and 2 ln b depend on ln ω₀
-            jac[:, j + 1] = sign * d_lna
-            j += 2
-    return val, jac
-
-
-def _biquad_params(r1: float, r2: float) -> list[float]:
-    """(ln ω₀, ln ζ) of (s + r1)(s + r2), r1, r2 > 0."""
-    w0 = np.sqrt(r1 * r2)
-    return [float(np.log(w0)), float(np.log((r1 + r2) / (2.0 * w0)))]
-
-
-def _grow(theta: np.ndarray, order: int, q: float) -> np.ndarray:
-    """Parameters of order+1 equal to theta times the cancelling pair (s+q)/(s+q)."""
-    lq = np.log(q)
-    if order % 2 == 0:  # add a first-order section in front of the biquads
-        return np.concatenate([theta[:1], [lq, lq], theta[1:]])
-    z, p = np.exp(theta[1]), np.exp(theta[2])
-    # (s+z)(s+q)/((s+p)(s+q)) becomes a biquad; keep biquads after it
-    new = _biquad_params(z, q) + _biquad_params(p, q)
-    return np.concatenate([theta[:1], new, theta[3:]])
 
 
 @dataclass(frozen=True)
@@ -150,6 +92,7 @@ class MagnitudeFit:
     zeros: np.ndarray
     poles: np.ndarray
     _sections: tuple[tuple[tuple[float, ...], tuple[float, ...]], ...] = ()
+    _theta: tuple[float, ...] = ()
 
     def __call__(self, omega: np.ndarray) -> np.ndarray:
         """Complex response D(jω) on ``omega`` (rad/s), from the sections (fast)."""
@@ -158,24 +101,6 @@ class MagnitudeFit:
         for num, den in self._sections:
             out *= np.polyval(num, s) / np.polyval(den, s)
         return out
-
-
-def _build(theta: np.ndarray, order: int, wc: float) -> tuple[float, list]:
-    """Gain and de-normalised sections (num, den) in s (rad/s)."""
-    k = float(np.exp(theta[0]))
-    secs = []
-    j = 1
-    if order % 2:
-        z, p = np.exp(theta[j : j + 2]) * wc
-        secs.append(((1.0, float(z)), (1.0, float(p))))
-        j += 2
-    for _ in range(order // 2):
-        wn, zn, wd, zd = np.exp(theta[j : j + 4])
-        num = (1.0, float(2.0 * zn * wn * wc), float((wn * wc) ** 2))
-        den = (1.0, float(2.0 * zd * wd * wc), float((wd * wc) ** 2))
-        secs.append((num, den))
-        j += 4
-    return k, secs
 
 
 def _cascade(k: float, secs: list, invert: bool) -> ct.StateSpace:
@@ -233,7 +158,6 @@ def fit_magnitude(
     -------
     MagnitudeFit
 
-
     Examples
     --------
     >>> import numpy as np
@@ -250,63 +174,89 @@ def fit_magnitude(
     _check_data(omega, magnitude)
     if isinstance(order, bool) or int(order) != order or order < 0:
         raise DFitError(f"order must be an integer >= 0, found {order!r}")
-    order = int(order)
+    w = _checked_weights(weights, omega)
+    path = _magnitude_path(omega, magnitude, int(order), w, n_starts)
+    if tol is None:
+        *_, last = path
+        return last
+    best_fit = None
+    for f in path:  # the order search of the caller, one growth for all orders
+        best_fit = f if best_fit is None or f.fit_error < best_fit.fit_error else best_fit
+        if f.fit_error <= tol:
+            return f
+    return best_fit
+
+
+def _checked_weights(weights, omega: np.ndarray) -> np.ndarray:
     w = np.ones_like(omega) if weights is None else np.asarray(weights, dtype=float)
     if w.shape != omega.shape or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
         raise DFitError("weights must be finite, >= 0, not all zero, one per frequency")
+    return w
+
+
+def _refine(th0: np.ndarray, n: int, x: np.ndarray, y: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Weighted least-squares log-magnitude fit of order n from the parameters th0."""
+    if n == 0:
+        return np.array([np.sum(w * w * y) / np.sum(w * w)])
+    lo, hi = np.log(x.min() / ROOT_BAND), np.log(x.max() * ROOT_BAND)
+    lb = np.full(th0.size, lo)
+    ub = np.full(th0.size, hi)
+    j = 1 + 2 * (n % 2)
+    lb[j:] = np.tile([lo, LN_ZETA_MIN], 2 * (n // 2))  # (ln ω₀, ln ζ) pairs
+    ub[j:] = np.tile([hi, LN_ZETA_MAX], 2 * (n // 2))
+    lb[0], ub[0] = -np.inf, np.inf
+    th0 = np.clip(th0, lb + 1e-9, ub - 1e-9)
+
+    def resid(th: np.ndarray) -> np.ndarray:
+        return w * (logmag_and_jac(th, n, x)[0] - y)
+
+    def jac(th: np.ndarray) -> np.ndarray:
+        return w[:, None] * logmag_and_jac(th, n, x)[1]
+
+    sol = least_squares(resid, th0, jac=jac, bounds=(lb, ub), method="trf", max_nfev=200,
+                        x_scale=1.0)  # fmt: skip
+    return sol.x
+
+
+def _magnitude_path(omega, magnitude, order: int, w, n_starts: int):
+    """The fits of orders 0, 1, …, ``order`` along one growth (checked data).
+
+    Order n + 1 starts from the order-n parameters times a cancelling pair, so
+    every order costs one growth step, and the order-n fit is the same whatever
+    the largest order asked for.
+    """
     y = np.log(magnitude)
     wc = float(np.sqrt(omega.min() * omega.max()))
     x = omega / wc
-    lo, hi = np.log(x.min() / _BAND), np.log(x.max() * _BAND)
 
     def resid(th: np.ndarray, n: int) -> np.ndarray:
-        return w * (_logmag_and_jac(th, n, x)[0] - y)
-
-    def jac(th: np.ndarray, n: int) -> np.ndarray:
-        return w[:, None] * _logmag_and_jac(th, n, x)[1]
+        return w * (logmag_and_jac(th, n, x)[0] - y)
 
     def refine(th0: np.ndarray, n: int) -> np.ndarray:
-        if n == 0:
-            return np.array([np.sum(w * w * y) / np.sum(w * w)])
-        lb = np.full(th0.size, lo)
-        ub = np.full(th0.size, hi)
-        j = 1 + 2 * (n % 2)
-        lb[j:] = np.tile([lo, _LN_ZETA_MIN], 2 * (n // 2))  # (ln ω₀, ln ζ) pairs
-        ub[j:] = np.tile([hi, _LN_ZETA_MAX], 2 * (n // 2))
-        lb[0], ub[0] = -np.inf, np.inf
-        th0 = np.clip(th0, lb + 1e-9, ub - 1e-9)
-        sol = least_squares(resid, th0, jac=jac, bounds=(lb, ub), args=(n,), method="trf",
-                            max_nfev=200, x_scale=1.0)  # fmt: skip
-        return sol.x
+        return _refine(th0, n, x, y, w)
 
     theta = refine(np.zeros(1), 0)
-    best_fit = None
     for n in range(order + 1):
-        if tol is not None:  # the order search of the caller, one growth for all orders
-            f = _make_fit(theta, n, wc, x, y, w)
-            best_fit = f if best_fit is None or f.fit_error < best_fit.fit_error else best_fit
-            if f.fit_error <= tol:
-                return f
+        yield _make_fit(theta, n, wc, x, y, w)
         if n == order:
-            break
+            return
         r = resid(theta, n)
         # candidate frequencies: worst residual, then log-spread over the band
         cand = [float(x[np.argmax(np.abs(r))])]
         cand += list(np.geomspace(x.min(), x.max(), max(n_starts - 1, 1) + 2)[1:-1])
         best, best_cost = None, np.inf
         for q in cand[: max(n_starts, 1)]:
-            th = refine(_grow(theta, n, q), n + 1)
+            th = refine(grow_order(theta, n, q), n + 1)
             cost = float(np.sum(resid(th, n + 1) ** 2))
             if cost < best_cost:
                 best, best_cost = th, cost
         theta = best
-    return best_fit if tol is not None else _make_fit(theta, order, wc, x, y, w)
 
 
 def _make_fit(theta, order, wc, x, y, w) -> MagnitudeFit:
     """The MagnitudeFit of parameters ``theta`` (log-magnitude data y on x = ω/wc)."""
-    k, secs = _build(theta, order, wc)
-    err = _logmag_and_jac(theta, order, x)[0] - y
+    k, secs = build_sections(theta, order, wc)
+    err = logmag_and_jac(theta, order, x)[0] - y
     sysd = _cascade(k, secs, invert=False)
     zeros = np.concatenate([np.roots(nu) for nu, _ in secs]) if secs else np.zeros(0)
     poles = np.concatenate([np.roots(de) for _, de in secs]) if secs else np.zeros(0)
@@ -320,6 +270,7 @@ def _make_fit(theta, order, wc, x, y, w) -> MagnitudeFit:
         zeros=zeros,
         poles=poles,
         _sections=tuple(secs),
+        _theta=tuple(float(t) for t in theta),
     )
 
 
@@ -396,7 +347,6 @@ def fit_d_scales(
     *,
     weights: np.ndarray | None = None,
     M: np.ndarray | None = None,
-    _cache: dict | None = None,
 ) -> DScaleFit:
     """Fit each block's D-scale magnitude with a stable, minimum-phase D_i(s).
 
@@ -420,7 +370,6 @@ def fit_d_scales(
     -------
     DScaleFit
 
-
     Examples
     --------
     >>> import numpy as np
@@ -436,21 +385,62 @@ def fit_d_scales(
     _check_dscales(omega, d_scales, bs)
     orders = _orders_list(order, bs.nblocks)
     d = d_scales / d_scales[:, -1:]
+    fits = [fit_magnitude(omega, d[:, i], n, weights=weights) for i, n in enumerate(orders)]
+    return _d_scale_fit(fits, omega, bs, M)
+
+
+def refit_d_scales(
+    omega: np.ndarray,
+    d_scales: np.ndarray,
+    blk,
+    start: DScaleFit,
+    *,
+    weights: np.ndarray | None = None,
+    M: np.ndarray | None = None,
+) -> DScaleFit:
+    """The fits of ``start`` refined on new D magnitudes (same orders, one local solve).
+
+    For data close to what ``start`` was fitted to (e.g. a modified D-step of the
+    same D-K iteration): no order growth and no multi-start, so the cost of one
+    least-squares solve per block.  Arguments as for :func:`fit_d_scales`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.dk.dfit import fit_d_scales, refit_d_scales
+    >>> w, blk = np.logspace(-1, 1, 20), [[1, 1], [1, 1]]
+    >>> f = fit_d_scales(w, np.c_[np.sqrt(1 + w**2), np.ones_like(w)], blk, 1)
+    >>> g = refit_d_scales(w, np.c_[np.sqrt(4 + w**2), np.ones_like(w)], blk, f)  # |s + 2|
+    >>> g.orders, round(float(-g.fits[0].zeros[0].real), 1)
+    ((1, 0), 2.0)
+    """
+    bs = BlockStructure.from_matlab(blk)
+    omega = np.asarray(omega, dtype=float)
+    d_scales = np.asarray(d_scales, dtype=float)
+    _check_dscales(omega, d_scales, bs)
+    if len(start.fits) != bs.nblocks:
+        raise DFitError(f"start has {len(start.fits)} D-scales, blk has {bs.nblocks} blocks")
+    d = d_scales / d_scales[:, -1:]
+    w = _checked_weights(weights, omega)
+    wc = float(np.sqrt(omega.min() * omega.max()))
+    x = omega / wc
     fits = []
-    for i, n in enumerate(orders):
-        key = (i, n)
-        if _cache is not None and key in _cache:
-            fits.append(_cache[key])
-            continue
-        f = fit_magnitude(omega, d[:, i], n, weights=weights)
-        if _cache is not None:
-            _cache[key] = f
-        fits.append(f)
-    fits.append(_unit_fit())
+    for i, f0 in enumerate(start.fits[:-1]):
+        _check_data(omega, d[:, i])
+        y = np.log(d[:, i])
+        th0 = np.asarray(f0._theta) if f0._theta else np.zeros(1)
+        n = f0.order if f0._theta else 0
+        fits.append(_make_fit(_refine(th0, n, x, y, w), n, wc, x, y, w))
+    return _d_scale_fit(fits, omega, bs, M)
+
+
+def _d_scale_fit(fits: list, omega: np.ndarray, bs: BlockStructure, M) -> DScaleFit:
+    """The DScaleFit of the fitted blocks ``fits`` (the unit D of the last block added)."""
+    fits = [*fits, _unit_fit()]
     peak = None if M is None else scaled_peak(M, omega, bs, fits)
     return DScaleFit(
         fits=tuple(fits),
-        orders=(*orders, 0),
+        orders=tuple(f.order for f in fits),
         fit_errors=tuple(f.fit_error for f in fits),
         scaled_peak=peak,
     )
@@ -460,7 +450,6 @@ def d_scale_response(
     omega: np.ndarray, blk, fits: Sequence[MagnitudeFit]
 ) -> tuple[np.ndarray, np.ndarray]:
     """Diagonals of D_l(jω) (length Σc) and D_r(jω) (length Σr), shape (nw, ·).
-
 
     Parameters
     ----------
@@ -493,7 +482,6 @@ def d_scale_response(
 
 def scaled_peak(M: np.ndarray, omega: np.ndarray, blk, fits: Sequence[MagnitudeFit]) -> float:
     """max_ω σ̄(D_l(jω) M(jω) D_r(jω)⁻¹) with rational (fitted) D-scales.
-
 
     Parameters
     ----------
@@ -545,7 +533,6 @@ def fit_d_scales_auto(
     (1 + tol)·max μ_upper.  If no order up to ``max_order`` reaches it, the
     order with the lowest fitted peak is returned.
 
-
     Parameters
     ----------
     omega : ndarray
@@ -587,11 +574,18 @@ def fit_d_scales_auto(
     """
     bs = BlockStructure.from_matlab(blk)
     omega = np.asarray(omega, dtype=float)
+    d_scales = np.asarray(d_scales, dtype=float)
+    _check_dscales(omega, d_scales, bs)
+    d = d_scales / d_scales[:, -1:]
+    w = _checked_weights(weights, omega)
+    for i in range(bs.nblocks - 1):
+        _check_data(omega, d[:, i])
+    # one growth per block for all orders (order n is the same fit whatever max_order is)
+    paths = [_magnitude_path(omega, d[:, i], max_order, w, 4) for i in range(bs.nblocks - 1)]
     target = (1.0 + tol) * float(np.max(mu_upper))
-    cache: dict = {}
     best = None
-    for n in range(max_order + 1):
-        f = fit_d_scales(omega, d_scales, bs, n, weights=weights, M=M, _cache=cache)
+    for _ in range(max_order + 1):
+        f = _d_scale_fit([next(p) for p in paths], omega, bs, M)
         if best is None or f.scaled_peak < best.scaled_peak * (1.0 - 1e-9):
             best = f
         if f.scaled_peak <= target:

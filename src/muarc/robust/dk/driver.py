@@ -376,7 +376,12 @@ def dk_iterate(
         t2 = time.perf_counter()
         if not done or (step.fit_best and new_best):
             kept = _contenders(scored, getattr(step, "dominance", None), kept)
-            fits = tuple(step.fit(an, M) if kept is None else step.fit(an, M, labels=kept))
+            kw = {} if kept is None else {"labels": kept}
+            if getattr(step, "relaxes", False):
+                # the scaling this K was designed with and the winning candidate: the
+                # step's over-relaxed candidate
+                kw.update(used=fit, label=label)
+            fits = tuple(step.fit(an, M, **kw))
         elif label != "previous":
             fits = ()
         t3 = time.perf_counter()

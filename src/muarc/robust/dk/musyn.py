@@ -12,8 +12,19 @@ D-K loop, :func:`muarc.robust.dk.driver.dk_iterate`, with the complex-D step
    optimal per-frequency D-scale magnitudes d_i(ω);
 3. D-fit: stable, minimum-phase D_i(s) fitted to d_i(ω)
    (:mod:`muarc.robust.dk.dfit`), poles and zeros kept within a decade of the
-   grid (:mod:`muarc.robust.dk.dscales`), for the next K-step.  If the
-   K-step fails on the D-scaled plant, D is refitted with lower orders.
+   grid (:mod:`muarc.robust.dk.dscales`), for the next K-step; and a second,
+   over-relaxed candidate that takes ``alpha`` times the D-step
+   ln d_i(ω) − ln|D_i,k(jω)| where μ is within 1 % of its peak (both are
+   designed, the lower μ is kept).  If the K-step fails on the D-scaled
+   plant, D is refitted with lower orders.
+
+Why the over-relaxed D: the γ-optimal K-step makes σ̄(D M D⁻¹) flat at γ
+over the band where μ peaks, and the optimal D of that loop is then almost
+the D it was designed with, so classical D-K locks and creeps (e.g. the
+distillation robust-performance problem of Skogestad & Postlethwaite 2005,
+§8.12.4, with a full input-uncertainty block).  The D-step still points the
+right way; ``alpha`` doubles while the longer step wins and halves when the
+plain step wins.
 
 Since ‖D Fl(P, K_k) D⁻¹‖∞ is what the K-step minimises, the fitted-D peak of
 iteration k bounds γ of iteration k+1 from above; μ itself is not monotone, so

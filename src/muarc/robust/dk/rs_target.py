@@ -234,6 +234,46 @@ def musyn_rs_target(
     ('upper_bound_feasible', 1.0, 1.732)
     """
     t_start = time.perf_counter()
+    lo, hi = _check_search(rho_bounds, rs_target, n_bisect)
+    prob = _rs_problem(plant, nmeas, ncont, blk, omega, float(rs_target), d_order, exact_rs)
+    coarse = np.geomspace(prob.omega.min(), prob.omega.max(), int(search_points))
+    trials: list[RsTrial] = []
+
+    def trial(rho: float) -> tuple[bool, tuple[MusynResult, RsTrial]]:
+        out = _evaluate(prob, rho, coarse, max_iter, trials, progress)
+        return out[1].feasible, out
+
+    rho, best, hist = search_rho(trial, lo, hi, n_bisect)
+    if rho is None:
+        tr_lo = hist[0][2][1]
+        raise RsTargetError(
+            f"RS target {rs_target} not met even at rho = {lo:g}: margin "
+            f"{tr_lo.rs_margin:.4g} (mu_RS = {tr_lo.mu_rs:.4g})"
+        )
+    status = "upper_bound_feasible" if rho == hi else "bisected"
+    if final_max_iter > max_iter:
+        # the chosen rho again on the fine grid with more iterations: kept if still feasible
+        r, tr = _evaluate(prob, best[1].rho, prob.omega, final_max_iter, trials, progress)
+        if tr.feasible:
+            best = (r, tr)
+    res, tr = best
+    return RsTargetResult(
+        rho=tr.rho,
+        K=res.K,
+        musyn=res,
+        mu_rs=tr.mu_rs,
+        mu_np=tr.mu_np,
+        mu_rp=tr.mu_rp,
+        rs_margin=tr.rs_margin,
+        status=status,
+        history=tuple(trials),
+        omega=prob.omega,
+        time=time.perf_counter() - t_start,
+    )
+
+
+def _check_search(rho_bounds, rs_target, n_bisect) -> tuple[float, float]:
+    """The search options checked: (lo, hi) of ρ."""
     lo, hi = (float(v) for v in rho_bounds)
     if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo < hi):
         raise RsTargetError(f"rho_bounds must satisfy 0 < lo < hi, found {rho_bounds!r}")
@@ -241,15 +281,32 @@ def musyn_rs_target(
         raise RsTargetError(f"rs_target must be finite and > 0, found {rs_target!r}")
     if isinstance(n_bisect, bool) or not isinstance(n_bisect, int) or n_bisect < 0:
         raise RsTargetError(f"n_bisect must be an integer >= 0, found {n_bisect!r}")
+    return lo, hi
 
+
+@dataclass(frozen=True)
+class _RsProblem:
+    """The checked search problem: the ρ-scaled plant, channels, blocks, fine grid."""
+
+    plant_at: Callable[[float], ct.StateSpace]
+    nmeas: int
+    ncont: int
+    bs: BlockStructure
+    omega: np.ndarray
+    rs_target: float
+    d_order: int | str
+    exact_rs: bool
+
+
+def _rs_problem(plant, nmeas, ncont, blk, omega, rs_target, d_order, exact_rs) -> _RsProblem:
+    """The plant boundary: a builder ``plant(rho)`` or a plant scaled here, and the grid."""
     if callable(plant) and not isinstance(plant, ct.StateSpace | GeneralizedPlant):
         builder = plant
         probe = builder(1.0)
     else:
         probe = plant
         builder = None
-    sys1, nmeas, ncont, blk_default = _as_plant(probe, nmeas, ncont, blk, stabilizable=True)
-    bs = blk_default
+    sys1, nmeas, ncont, bs = _as_plant(probe, nmeas, ncont, blk, stabilizable=True)
     if bs is None:
         raise RsTargetError("blk is required when the plant is a StateSpace")
     if bs.nblocks < 2:
@@ -264,59 +321,32 @@ def musyn_rs_target(
         omega = default_omega(sys1, 200)
     else:
         omega = as_frequency_grid(omega, "omega", min_size=2)
-    coarse = np.geomspace(omega.min(), omega.max(), int(search_points))
-    trials: list[RsTrial] = []
+    return _RsProblem(plant_at, nmeas, ncont, bs, omega, rs_target, d_order, exact_rs)
 
-    def evaluate(rho: float, grid: np.ndarray, iters: int) -> tuple[MusynResult, RsTrial]:
-        t0 = time.perf_counter()
-        p = plant_at(rho)
-        res = musyn(p, nmeas, ncont, bs, grid, max_iter=iters, d_order=d_order)
-        # the closed-loop analysis of robust_report, fast path (upper bounds only)
-        rep = robust_report(p, res.K, bs, omega, nmeas=nmeas, ncont=ncont, refine=False,
-                            lower=False, exact=exact_rs)  # fmt: skip
-        tr = RsTrial(
-            rho=rho,
-            mu_rs=rep.mu_rs,
-            mu_np=rep.mu_np,
-            mu_rp=rep.mu_rp,
-            rs_margin=rep.rs_margin,
-            feasible=rep.feasible(rs_target),
-            controller_order=int(res.K.nstates),
-            dk_iterations=len(res.history),
-            time=time.perf_counter() - t0,
-        )
-        trials.append(tr)
-        if progress is not None:
-            progress(tr)
-        return res, tr
 
-    def trial(rho: float) -> tuple[bool, tuple[MusynResult, RsTrial]]:
-        out = evaluate(rho, coarse, max_iter)
-        return out[1].feasible, out
-
-    rho, best, hist = search_rho(trial, lo, hi, n_bisect)
-    if rho is None:
-        tr_lo = hist[0][2][1]
-        raise RsTargetError(
-            f"RS target {rs_target} not met even at rho = {lo:g}: margin "
-            f"{tr_lo.rs_margin:.4g} (mu_RS = {tr_lo.mu_rs:.4g})"
-        )
-    status = "upper_bound_feasible" if rho == hi else "bisected"
-    if final_max_iter > max_iter:
-        r, tr = evaluate(best[1].rho, omega, final_max_iter)
-        if tr.feasible:
-            best = (r, tr)
-    res, tr = best
-    return RsTargetResult(
-        rho=tr.rho,
-        K=res.K,
-        musyn=res,
-        mu_rs=tr.mu_rs,
-        mu_np=tr.mu_np,
-        mu_rp=tr.mu_rp,
-        rs_margin=tr.rs_margin,
-        status=status,
-        history=tuple(trials),
-        omega=omega,
-        time=time.perf_counter() - t_start,
+def _evaluate(
+    prob: _RsProblem, rho: float, grid: np.ndarray, iters: int, trials: list,
+    progress: Callable[[RsTrial], None] | None,
+) -> tuple[MusynResult, RsTrial]:  # fmt: skip
+    """One trial: D-K design at ``rho`` on ``grid``, RS/NP/RP peaks on the fine grid."""
+    t0 = time.perf_counter()
+    p = prob.plant_at(rho)
+    res = musyn(p, prob.nmeas, prob.ncont, prob.bs, grid, max_iter=iters, d_order=prob.d_order)
+    # the closed-loop analysis of robust_report, fast path (upper bounds only)
+    rep = robust_report(p, res.K, prob.bs, prob.omega, nmeas=prob.nmeas, ncont=prob.ncont,
+                        refine=False, lower=False, exact=prob.exact_rs)  # fmt: skip
+    tr = RsTrial(
+        rho=rho,
+        mu_rs=rep.mu_rs,
+        mu_np=rep.mu_np,
+        mu_rp=rep.mu_rp,
+        rs_margin=rep.rs_margin,
+        feasible=rep.feasible(prob.rs_target),
+        controller_order=int(res.K.nstates),
+        dk_iterations=len(res.history),
+        time=time.perf_counter() - t0,
     )
+    trials.append(tr)
+    if progress is not None:
+        progress(tr)
+    return res, tr

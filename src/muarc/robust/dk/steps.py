@@ -12,7 +12,8 @@ scaled plant) with one of these steps, which
 :class:`ComplexDStep` is classical D-K (Doyle 1985; Zhou, Doyle & Glover 1996,
 §11.4): complex D from :func:`muarc.robust.mu.mussv.mussv`, fitted by
 :mod:`muarc.robust.dk.dfit` with roots kept near the grid
-(:func:`muarc.robust.dk.dscales.clamp_d_fit`).  :class:`DGStep` is D-G-K for
+(:func:`muarc.robust.dk.dscales.clamp_d_fit`), plus an over-relaxed D-step
+candidate (see :meth:`ComplexDStep.fit`).  :class:`DGStep` is D-G-K for
 real parameters (Young 1996, "Controller design for mixed uncertainties",
 Automatica 32(8)): the analysis and the fits of :mod:`muarc.robust.dk.dgk_scaling`
 and the scaled plant of :mod:`muarc.robust.dk.dgk_plant`; each K-step designs on the
@@ -31,7 +32,7 @@ import control as ct
 import numpy as np
 
 from muarc.robust.blocks import BlockStructure
-from muarc.robust.dk.dfit import DScaleFit, fit_d_scales, fit_d_scales_auto
+from muarc.robust.dk.dfit import DScaleFit, fit_d_scales, fit_d_scales_auto, refit_d_scales
 from muarc.robust.dk.dgk_plant import dg_scaled_plant
 from muarc.robust.dk.dgk_scaling import DGFit, dg_analysis, fit_dg
 from muarc.robust.dk.dscales import clamp_d_fit
@@ -40,6 +41,9 @@ from muarc.robust.mu.lower import mixed_lower_bound, power_lower_bound
 from muarc.robust.mu.mussv import mussv
 
 __all__ = ["ComplexDStep", "DGStep", "DKAnalysis", "scale_plant"]
+
+#: largest over-relaxed change of a D magnitude (a factor 10)
+_LN_MAX_STEP = float(np.log(10.0))
 
 
 @dataclass(frozen=True)
@@ -140,11 +144,18 @@ class ComplexDStep:
     keep_previous = True
     #: the best iterate's fit is returned as a warm start (``MusynResult.d_fit``)
     fit_best = True
+    #: ``fit`` takes the D of this loop's K-step and the winning label (``"d+"`` candidate)
+    relaxes = True
+    #: first over-relaxation factor of the ``"d+"`` candidate (2: twice the D-step)
+    alpha0 = 2.0
+    #: μ within this fraction of its peak: the band where the D-step is over-relaxed
+    relax_band = 0.01
 
     def __init__(self, bs: BlockStructure, omega: np.ndarray, d_order, max_d_order: int,
                  auto_tol: float) -> None:  # fmt: skip
         self.bs, self.omega = bs, omega
         self.d_order, self.max_d_order, self.auto_tol = d_order, max_d_order, auto_tol
+        self.alpha = self.alpha0
 
     def analyse(self, M: np.ndarray) -> DKAnalysis:
         """Complex μ upper bound and its D magnitudes at every frequency."""
@@ -164,9 +175,38 @@ class ComplexDStep:
             f = fit_d_scales(self.omega, d, self.bs, self.d_order, weights=weights, M=M)
         return clamp_d_fit(f, self.omega, self.bs, M)
 
-    def fit(self, an: DKAnalysis, M: np.ndarray) -> list[tuple[str, DScaleFit]]:
-        """One candidate: D(s) fitted to the D magnitudes, weighted by μ/μ_peak."""
-        return [("d", self._fit(np.asarray(an.data.d_scales), an, M))]
+    def _relaxed(self, an: DKAnalysis, M: np.ndarray, used: DScaleFit, start: DScaleFit):
+        """D for the over-relaxed magnitudes d (d / |D_used|)^(alpha - 1), the step taken
+        only where μ is within ``relax_band`` of its peak (elsewhere d is loosely
+        determined and a longer step there only disturbs the K-step); refined from the
+        classical candidate ``start`` (same orders: data that close need no order search)."""
+        d = np.asarray(an.data.d_scales, dtype=float)
+        d = d / d[:, -1:]
+        resp = np.abs(np.stack([f(self.omega) for f in used.fits], axis=1))
+        band = self.relax_band
+        near = np.clip((an.upper / an.peak - (1.0 - band)) / band, 0.0, 1.0)[:, None]
+        step = (self.alpha - 1.0) * near * np.log(d / resp)
+        d = d * np.exp(np.clip(step, -_LN_MAX_STEP, _LN_MAX_STEP))
+        f = refit_d_scales(self.omega, d, self.bs, start, weights=an.upper / an.peak, M=M)
+        return clamp_d_fit(f, self.omega, self.bs, M)
+
+    def fit(
+        self, an: DKAnalysis, M: np.ndarray, used: DScaleFit | None = None, label: str = ""
+    ) -> list[tuple[str, DScaleFit]]:
+        """Candidates for the next K-step.
+
+        ``"d"``: D(s) fitted to the D magnitudes, weighted by μ/μ_peak (classical
+        D-K); ``"d+"`` (when ``used``, the D this loop's K was designed with, is
+        given): the over-relaxed step.  ``label`` is the candidate that won this
+        iteration: the relaxation factor doubles after a ``"d+"`` win and halves
+        (down to ``alpha0``) otherwise.
+        """
+        out = [("d", self._fit(np.asarray(an.data.d_scales), an, M))]
+        if used is not None:
+            grow = label == "d+"
+            self.alpha = 2.0 * self.alpha if grow else max(self.alpha0, 0.5 * self.alpha)
+            out.append(("d+", self._relaxed(an, M, used, out[0][1])))
+        return out
 
     def refits(self, fit: DScaleFit, an: DKAnalysis, M: np.ndarray):
         """Lower orders fitted to the same analysis (for a K-step that failed on ``fit``)."""
