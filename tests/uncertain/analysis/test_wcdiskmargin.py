@@ -31,6 +31,31 @@ def test_plant_and_controller_form_equals_the_loop():
     assert 0.55 * (1 - 2e-2) <= r1.lower <= r1.upper <= 0.553 * (1 + 2e-2)
 
 
+def test_output_loop_is_plant_times_controller():
+    # MIMO with a coupled plant and controller: C P and P C differ, and each form
+    # breaks the loop where it says (the robstab work is the same code as above)
+    from muarc.uncertain.analysis.wcdiskmargin import _loop
+
+    k = ureal("k", 2.0, plusminus=0.5)
+    A = np.diag([-1.0, -2.0])
+    P = uss(A, np.eye(2), [[k, 0.8], [0.5, 1.0]], np.zeros((2, 2)))
+    Kc = np.array([[1.0, -0.6], [0.3, 2.0]])
+    C = ct.ss(np.zeros((2, 2)), 0.5 * np.eye(2), Kc, Kc)
+    w = np.array([0.3, 3.0])
+    Pn = P.nominal
+    for at, ref in (("input", C * Pn), ("output", Pn * C)):
+        got = ct.frequency_response(_loop(P, C, at).nominal, w).complex
+        want = ct.frequency_response(ref, w).complex
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-14)
+    cp = ct.frequency_response(C * Pn, w).complex
+    assert np.max(np.abs(cp - ct.frequency_response(Pn * C, w).complex)) > 0.1
+
+
+def test_bad_loop_point():
+    with pytest.raises(UncertainTypeError, match="at: expected 'input' or 'output', found 'both'"):
+        wcdiskmargin(ct.tf([1.0], [1.0, 1.0]), ct.tf([1.0], [1.0]), at="both")
+
+
 @pytest.mark.parametrize(
     ("L", "sigma", "exc", "msg"),
     [

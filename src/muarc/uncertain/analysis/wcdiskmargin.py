@@ -83,7 +83,9 @@ class WcDiskMarginResult:
     seconds: float = 0.0
 
 
-def _loop(L: Any, C: Any) -> USS:
+def _loop(L: Any, C: Any, at: str) -> USS:
+    if at not in ("input", "output"):
+        raise UncertainTypeError(f"at: expected 'input' or 'output', found {at!r}")
     for x, nm in ((L, "L"), (C, "C")):
         if x is not None and not isinstance(x, USS | ct.StateSpace | ct.TransferFunction):
             raise UncertainTypeError(
@@ -91,8 +93,8 @@ def _loop(L: Any, C: Any) -> USS:
                 f"TransferFunction, found {type(x).__name__}"
             )
     Lu = USS._coerce(L)
-    if C is not None:  # the loop broken at the plant input: u = −C y, L = C P
-        Lu = USS._coerce(C) * Lu
+    if C is not None:  # u = −C y, broken at the plant's inputs (L = C P) or outputs (P C)
+        Lu = USS._coerce(C) * Lu if at == "input" else Lu * USS._coerce(C)
     if Lu.ninputs != Lu.noutputs:
         raise UncertainDimensionError(
             f"L: expected a square loop transfer, found {Lu.noutputs} outputs and "
@@ -119,6 +121,7 @@ def wcdiskmargin(
     C: Any = None,
     sigma: float = 0.0,
     *,
+    at: str = "input",
     omega: Any = None,
     rng: np.random.Generator | None = None,
     rtol: float = 1e-3,
@@ -130,12 +133,14 @@ def wcdiskmargin(
     Parameters
     ----------
     L : USS or control.StateSpace/TransferFunction
-        Loop transfer (square), unit negative feedback; with ``C``, the plant P
-        (the loop is broken at the plant input, L = C P).
+        Loop transfer (square), unit negative feedback; with ``C``, the plant P.
     C : USS or control.StateSpace/TransferFunction, optional
         Controller of the loop u = −C y.
     sigma : float
         Disk skew (0 balanced), as in :func:`muarc.robust.diskmargin`.
+    at : {"input", "output"}
+        With ``C``: the loop is broken at the plant's inputs (L = C P, disks on
+        every input at once) or at its outputs (L = P C).  The same for SISO.
     omega, rng, **robstab_options
         Passed to :func:`muarc.uncertain.robstab`.
     rtol : float
@@ -162,7 +167,7 @@ def wcdiskmargin(
     (0.55, 0.55, 3.0)
     """
     t0 = time.perf_counter()
-    Lu = _loop(L, C)
+    Lu = _loop(L, C, at)
     if isinstance(sigma, bool) or not isinstance(sigma, int | float) or not np.isfinite(sigma):
         raise UncertainTypeError(f"sigma: expected a finite real number, found {sigma!r}")
     sigma = float(sigma)
