@@ -233,3 +233,24 @@ def test_spread_outside_the_band_is_refused():
     far = ct.frd(H, w * 1e4)
     with pytest.raises(FitError, match="do not overlap the fit band"):
         identify_from_data(ct.frd(H, w), structure="auto", spread=(far,))
+
+
+@pytest.mark.parametrize(
+    ("options", "exc", "msg"),
+    [
+        ({"k_sigma": -1.0}, FitError, r"k_sigma must be a finite number in \[0, inf\), got -1.0"),
+        ({"k_sigma": float("nan")}, FitError, "k_sigma must be a finite number"),
+        ({"weight_max_order": 0}, FitError, "max_order must be an integer >= 1, got 0"),
+        (
+            {"structure": "rational", "orders": (5, 2)},
+            FitError,
+            r"improper factor: 5 zeros > 2 poles \+ 1",
+        ),
+    ],
+)
+def test_bad_options_are_refused(options, exc, msg):
+    # the options of the fit and the weight are checked at the boundary, with the data
+    w = np.logspace(0, 3, 50)
+    frf = ct.frd(1.0 / (2.0 * (1j * w) ** 2 + 0.5j * w), w)
+    with pytest.raises(exc, match=msg):
+        identify_from_data(frf, **options)

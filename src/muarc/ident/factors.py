@@ -208,6 +208,16 @@ class _Factor:
         return zeros_s, poles_s, k * w0 ** (np_ - nz)
 
 
+def _factor_of(fit) -> _Factor:
+    """The parameter layout of a fitted factor (a :class:`muarc.ident.ratfit.RationalFit`:
+    its spec, zeros, poles and gain), the start of a joint refinement."""
+    spec = fit.spec
+    nfix = len(spec.fixed_poles)
+    free_poles = fit.poles[: len(fit.poles) - nfix]
+    k_scaled = fit.gain / spec.w0 ** (len(free_poles) - len(fit.zeros))
+    return _Factor.from_roots(spec, fit.zeros, free_poles, k_scaled)
+
+
 def refine_factors(
     omega: np.ndarray,
     H: np.ndarray,
@@ -241,8 +251,8 @@ def refine_factors(
     Examples
     --------
     >>> import numpy as np, control as ct
-    >>> from muarc.ident.ratfit import _factor_of, fit_rational
-    >>> from muarc.ident.factors import refine_factors
+    >>> from muarc.ident.ratfit import fit_rational
+    >>> from muarc.ident.factors import _factor_of, refine_factors
     >>> w = np.logspace(0, 2, 30); H = ct.tf([10.0], [1.0, 2.0, 10.0])(1j * w)
     >>> fit = fit_rational(w, H, n_zeros=0, n_poles=2)
     >>> xs, cost, status = refine_factors(w, H, [_factor_of(fit)], weight=np.ones(w.size))

@@ -30,16 +30,22 @@ from dataclasses import dataclass, replace
 import control as ct
 import numpy as np
 
-from muarc.ident._checks import check_band
+from muarc.ident._checks import check_band, check_real
 from muarc.ident.errors import FitError
 from muarc.ident.identification import DataIdentification
-from muarc.ident.quality import check_stage_frf, fit_quality
-from muarc.ident.ratfit import band_errors, fit_percent, fit_rational
+from muarc.ident.quality import _check_stage_frf, fit_quality
+from muarc.ident.ratfit import (
+    _check_band_pair,
+    _check_orders,
+    _fit_rational,
+    band_errors,
+    fit_percent,
+)
 from muarc.ident.record_data import estimate_beta, estimate_frf_variance, frf_from_record
 from muarc.ident.select import select_structure
 from muarc.ident.stage_path import auto_split, stage_branch, stage_predicts_better
 from muarc.ident.timedomain import fit_rigid_body
-from muarc.ident.uncertainty import error_bound, fit_uncertainty_weight
+from muarc.ident.uncertainty import _cover_weight, _weight_orders
 from muarc.ident.vectfit import select_vector_fit
 from muarc.io.frf import FRFData, as_frf_data
 from muarc.io.records import TimeRecord
@@ -135,6 +141,9 @@ def identify_from_data(
         Arctan sharpness (s/m); estimated from the record when None.
     progress : callable, optional
         Called with a short message after each step.
+    spread : sequence of FRF
+        Further measured FRFs of the same stage (other machines or positions; anything
+        :func:`muarc.io.as_frf_data` reads) that the uncertainty weight also covers.
 
     Returns
     -------
@@ -164,6 +173,11 @@ def identify_from_data(
     notes: list[str] = []
     if structure not in STRUCTURES:
         raise FitError(f"structure must be one of {STRUCTURES}, got {structure!r}")
+    # the one input boundary: the options here, the data in as_frf_data; every step below
+    # calls the kernels of the ident functions, which trust what was checked
+    orders, k_sigma, weight_orders = _check_options(
+        structure, orders, weight, k_sigma, weight_max_order
+    )
     data = as_frf_data(frf)
     variance, var_m = _variances(data, structure in MODAL_STRUCTURES, notes)
     req = _FitRequest(
@@ -193,7 +207,7 @@ def identify_from_data(
     wfit = None
     if weight:
         t = time.perf_counter()
-        wfit = _weight(ident, m, k_sigma, spread, weight_max_order, say)
+        wfit = _weight(ident, m, k_sigma, spread, weight_orders, say)
         timings["weight"] = time.perf_counter() - t
     rigid, beta_used, beta_est = None, None, False
     if record is not None:
@@ -215,6 +229,18 @@ def identify_from_data(
     )
 
 
+def _check_options(structure, orders, weight, k_sigma, max_order):
+    """The options that the fit and the weight use, checked before any work:
+    ``(orders as ints or None, k_sigma, the weight orders to try or None)``."""
+    if structure == "rational" and orders is not None:
+        nz, npl = (int(o) for o in orders)
+        orders = _check_orders(nz, npl)
+    if not weight:
+        return orders, k_sigma, None
+    k_sigma = check_real("k_sigma", k_sigma, FitError, lo=0.0, lo_open=False)
+    return orders, k_sigma, _weight_orders(max_order)
+
+
 def _variances(data: FRFData, modal: bool, notes: list[str]) -> tuple[np.ndarray, np.ndarray]:
     """The line variances of the fit and of the modal path (estimated when not measured).
 
@@ -222,14 +248,13 @@ def _variances(data: FRFData, modal: bool, notes: list[str]) -> tuple[np.ndarray
     """
     var_est = data.variance is None
     H = data.H
+    rough = estimate_frf_variance(H) if modal and H.size >= 3 else None
     if modal:
-        check_stage_frf(
-            data.omega,
-            H,
-            estimate_frf_variance(H) if H.size >= 3 else np.ones(H.size),
-            data.source,
-        )
-    variance = estimate_frf_variance(data.H) if var_est else data.variance
+        _check_stage_frf(data.omega, H, np.ones(H.size) if rough is None else rough, data.source)
+    if not var_est:
+        variance = data.variance
+    else:  # one roughness estimate serves the modal check and the fit
+        variance = rough if rough is not None else estimate_frf_variance(H)
     # the modal path weighs lines by their relative noise: the robust estimate
     var_m = estimate_frf_variance(H, robust=True) if var_est and modal else variance
     if var_est:
@@ -360,16 +385,11 @@ def _fit(req: _FitRequest) -> _Fitted:
     return _Fitted(structure, variance, band, split, nominal, full, fitp, berr, parts)
 
 
-def _weight(ident, m, k_sigma, spread, max_order, say):
+def _weight(ident, m, k_sigma, spread, orders, say):
     """The uncertainty weight covering the data (and the ``spread`` FRFs) on the lines ``m``."""
-    w, H, variance = ident.frf.omega, ident.frf.H, ident.frf.variance
-    nom = ident.nominal_response(w[m])
-    bound = error_bound(H[m], nom, variance=variance[m], k_sigma=k_sigma)
-    for other in spread:
-        bound = np.maximum(bound, _spread_bound(other, w[m], nom, k_sigma))
-    if spread:
-        say(f"uncertainty weight: covers {len(spread)} further FRF(s) of the stage")
-    wfit = fit_uncertainty_weight(w[m], np.maximum(bound, 1e-6), max_order=max_order)
+    w, H, variance = ident.frf.omega[m], ident.frf.H[m], ident.frf.variance[m]
+    nom = ident.nominal_response(w)
+    wfit = _cover_weight(w, H, variance, nom, k_sigma, spread, orders, say)
     say(f"uncertainty weight: order {wfit.order}, margin {wfit.margin_db:.2f} dB")
     return wfit
 
@@ -392,7 +412,7 @@ def _choose_modal(req: _FitRequest):
         suspended={"rigid": False, "suspended": True}.get(structure),
     )
     say(f"structure chosen: {choice.reason}")
-    if structure == "auto" and high_orders is not None and band == _band_or_all(None, w):
+    if structure == "auto" and high_orders is not None and band == (float(w[0]), float(w[-1])):
         msgs: list[str] = []
         if stage_predicts_better(
             w, H, var_m, choice, n_modes, lag, high_orders, lambda t: (msgs.append(t), say(t))
@@ -418,9 +438,16 @@ def _rational_branch(w, H, variance, band, orders, integrators, say):
         )
         berr = band_errors(w[m], H[m], vf.response(w[m]), (band,))
         return vf.system(), fitp, berr, {"vector": vf}
-    nz, npl = (int(o) for o in orders)
-    rational = fit_rational(
-        w, H, nz, npl, variance=variance, band=band, fixed_poles=(0.0,) * int(integrators)
+    nz, npl = orders  # checked by _check_options
+    # the SK fit's band is also finite at its top (the vector fit takes an open band)
+    rational = _fit_rational(
+        w,
+        H,
+        nz,
+        npl,
+        variance=variance,
+        band=_check_band_pair(band),
+        fixed_poles=(0.0,) * int(integrators),
     )
     say(f"rational fit ({nz} zeros, {npl} poles): {rational.fit_percent:.1f} %")
     berr = band_errors(w[m], H[m], rational(1j * w[m]), (band,))
@@ -499,27 +526,3 @@ def _rigid_fit(record, ident, beta):
         beta_used,
         False,
     )
-
-
-def _spread_bound(frf, w: np.ndarray, nominal: np.ndarray, k_sigma: float) -> np.ndarray:
-    """Multiplicative deviation of another FRF of the stage from ``nominal`` on ``w`` (rad/s).
-
-    The other file is interpolated on log omega (log-magnitude and unwrapped phase,
-    which vary slowly there); lines outside its range get 0 (no information).
-    """
-    d = as_frf_data(frf)
-    lw = np.log(d.omega)
-    inside = (w >= d.omega[0]) & (w <= d.omega[-1])
-    out = np.zeros(w.size)
-    if not inside.any():
-        raise FitError(
-            f"{d.source}: its lines ({d.omega[0]:.4g} ... {d.omega[-1]:.4g} rad/s) do not "
-            f"overlap the fit band ({w[0]:.4g} ... {w[-1]:.4g} rad/s)"
-        )
-    x = np.log(w[inside])
-    mag = np.interp(x, lw, np.log(np.abs(d.H)))
-    ph = np.interp(x, lw, np.unwrap(np.angle(d.H)))
-    Hk = np.exp(mag + 1j * ph)
-    var = None if d.variance is None else np.interp(x, lw, d.variance)
-    out[inside] = error_bound(Hk, nominal[inside], variance=var, k_sigma=k_sigma)
-    return out

@@ -64,10 +64,15 @@ def check_stage_frf(omega: object, H: object, variance: np.ndarray, source: str 
     ...     print(exc)
     x.csv: 5 line(s) (1.592 ... 159.2 Hz) cannot identify a stage model: need at least 12
     """
-    src = f"{source}: " if source else ""
     w = finite_1d("omega", omega)
     H = finite_1d("H", H, complex_ok=True)
     same_length(omega=w, H=H)
+    _check_stage_frf(w, H, variance, source)
+
+
+def _check_stage_frf(w: np.ndarray, H: np.ndarray, variance: np.ndarray, source: str) -> None:
+    """:func:`check_stage_frf` on checked arrays (finite, 1-D, of one length)."""
+    src = f"{source}: " if source else ""
     n = w.size
     if n < MIN_LINES:
         span = f" ({w[0] / (2 * np.pi):.4g} ... {w[-1] / (2 * np.pi):.4g} Hz)" if n else ""

@@ -280,9 +280,8 @@ def fit_rational(
     >>> np.round(fit.poles, 3).tolist(), round(fit.gain, 3), fit.status
     ([(-1+3j), (-1-3j)], 10.0, 'converged')
     """
-    omega, H, n_zeros, n_poles = _check_data_and_orders(omega, H, n_zeros, n_poles)
-    if n_zeros > n_poles + 1:  # the fixed poles count on both sides of the degree test
-        raise FitError(f"improper factor: {n_zeros} zeros > {n_poles} poles + 1")
+    omega, H = _check_data(omega, H)
+    n_zeros, n_poles = _check_orders(n_zeros, n_poles)
     fixed_poles = tuple(check_real("fixed_poles", p, FitError) for p in fixed_poles)
     if dc_gain is not None:
         dc_gain = check_real("dc_gain", dc_gain, FitError)
@@ -291,6 +290,48 @@ def fit_rational(
     if w0 is not None:
         w0 = check_real("w0", w0, FitError, lo=0.0, unit="rad/s")
     sk_iterations = check_int("sk_iterations", sk_iterations, 1, FitError)
+    variance, weight, known, band = _check_lines(omega, H, variance, weight, known, band)
+    return _fit_rational(
+        omega,
+        H,
+        n_zeros,
+        n_poles,
+        variance=variance,
+        weight=weight,
+        band=band,
+        fixed_poles=fixed_poles,
+        known=known,
+        dc_gain=dc_gain,
+        minimum_phase=minimum_phase,
+        sk_iterations=sk_iterations,
+        refine=refine,
+        w0=w0,
+    )
+
+
+def _fit_rational(
+    omega: np.ndarray,
+    H: np.ndarray,
+    n_zeros: int,
+    n_poles: int,
+    *,
+    variance: np.ndarray | None = None,
+    weight: np.ndarray | None = None,
+    band: tuple[float, float] | None = None,
+    fixed_poles: tuple[float, ...] = (),
+    known: np.ndarray | None = None,
+    dc_gain: float | None = None,
+    minimum_phase: bool = False,
+    sk_iterations: int = 20,
+    refine: bool = True,
+    w0: float | None = None,
+) -> RationalFit:
+    """:func:`fit_rational` on checked inputs (the arrays finite, 1-D, of one length, omega
+    > 0; the orders proper; ``band`` a float pair or None; the options as floats/ints).
+
+    What depends on the band's lines is tested here: their count, ``known != 0``, the
+    weights (``variance > 0``, ``H != 0``), the scale and the linear start.
+    """
     n_par = n_zeros + n_poles + (dc_gain is None)
     orders = f"n_zeros={n_zeros}, n_poles={n_poles}{'' if dc_gain is None else ', dc_gain'}"
     data = _band_data(omega, H, variance, weight, known, band, w0, n_par, orders)
@@ -307,20 +348,27 @@ def fit_rational(
     return _fit_in_units(data, spec, fac_n, x, hist, status)
 
 
-def _check_data_and_orders(omega, H, n_zeros, n_poles) -> tuple[np.ndarray, np.ndarray, int, int]:
-    """``omega`` (> 0, rad/s), ``H`` (complex) as 1-D arrays of one length; the two orders."""
+def _check_data(omega, H) -> tuple[np.ndarray, np.ndarray]:
+    """``omega`` (> 0, rad/s), ``H`` (complex) as finite 1-D arrays of one length."""
     omega = finite_1d("omega", omega)
     H = finite_1d("H", H, complex_ok=True)
     same_length(omega=omega, H=H)
     if np.any(omega <= 0):
         raise FitError("omega must be > 0 (rad/s)")
+    return omega, H
+
+
+def _check_orders(n_zeros: object, n_poles: object) -> tuple[int, int]:
+    """Free zeros and poles of a proper factor as ints >= 0, else :class:`FitError`."""
     for name, val in (("n_zeros", n_zeros), ("n_poles", n_poles)):
         if isinstance(val, bool) or not isinstance(val, int | np.integer):
             raise FitError(f"{name} must be an integer (orders must be >= 0), got {val!r}")
     n_zeros, n_poles = int(n_zeros), int(n_poles)
     if n_zeros < 0 or n_poles < 0:
         raise FitError(f"orders must be >= 0, got n_zeros={n_zeros}, n_poles={n_poles}")
-    return omega, H, n_zeros, n_poles
+    if n_zeros > n_poles + 1:  # the fixed poles count on both sides of the degree test
+        raise FitError(f"improper factor: {n_zeros} zeros > {n_poles} poles + 1")
+    return n_zeros, n_poles
 
 
 @dataclass(frozen=True)
@@ -343,8 +391,10 @@ class _BandData:
     w0: float
 
 
-def _band_data(omega, H, variance, weight, known, band, w0, n_par, orders) -> _BandData:
-    """Check the per-line arrays, the band and its line count (``n_par`` parameters)."""
+def _check_lines(omega, H, variance, weight, known, band) -> tuple:
+    """The per-line arrays (finite, 1-D, the length of ``omega``; ``weight >= 0``) and the
+    band as a float pair ``0 <= lo <= hi`` (rad/s) or None: ``(variance, weight, known, band)``.
+    """
     var = None if variance is None else finite_1d("variance", variance)
     wt = None if weight is None else finite_1d("weight", weight)
     kn = np.ones(len(H), complex) if known is None else finite_1d("known", known, complex_ok=True)
@@ -357,15 +407,28 @@ def _band_data(omega, H, variance, weight, known, band, w0, n_par, orders) -> _B
     )
     if wt is not None and np.any(wt < 0):
         raise FitError("weight must be >= 0 at every line")
+    band = None if band is None else _check_band_pair(band)
+    return var, wt, None if known is None else kn, band
+
+
+def _check_band_pair(band: object) -> tuple[float, float]:
+    """A fit band as floats ``0 <= lo <= hi`` (rad/s), else :class:`FitError`."""
+    try:
+        lo, hi = band
+    except (TypeError, ValueError):
+        raise FitError(f"band must be a pair (lo, hi) in rad/s, got {band!r}") from None
+    lo = check_real("band[0]", lo, FitError, lo=0.0, lo_open=False, unit="rad/s")
+    hi = check_real("band[1]", hi, FitError, lo=lo, lo_open=False, unit="rad/s")
+    return lo, hi
+
+
+def _band_data(omega, H, var, wt, known, band, w0, n_par, orders) -> _BandData:
+    """The band's lines (checked arrays, ``band`` a float pair or None), their count
+    against ``n_par`` parameters, weights and scale."""
+    kn = np.ones(len(H), complex) if known is None else known
     m = np.ones(len(omega), bool)
     if band is not None:
-        try:
-            lo, hi = band
-        except (TypeError, ValueError):
-            raise FitError(f"band must be a pair (lo, hi) in rad/s, got {band!r}") from None
-        lo = check_real("band[0]", lo, FitError, lo=0.0, lo_open=False, unit="rad/s")
-        hi = check_real("band[1]", hi, FitError, lo=lo, lo_open=False, unit="rad/s")
-        m = (omega >= lo) & (omega <= hi)
+        m = (omega >= band[0]) & (omega <= band[1])
     n_lines = int(m.sum())
     if n_lines < 2 * n_par:
         # two lines per free parameter: the Levy/SK start is in the monomial basis, whose
@@ -435,11 +498,3 @@ def _fit_in_units(data: _BandData, spec: FactorSpec, fac_n: _Factor, x, hist, st
         status=status,
         spec=spec,
     )
-
-
-def _factor_of(fit: RationalFit) -> _Factor:
-    spec = fit.spec
-    nfix = len(spec.fixed_poles)
-    free_poles = fit.poles[: len(fit.poles) - nfix]
-    k_scaled = fit.gain / spec.w0 ** (len(free_poles) - len(fit.zeros))
-    return _Factor.from_roots(spec, fit.zeros, free_poles, k_scaled)

@@ -11,8 +11,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from muarc.ident._checks import finite_1d, same_length
-from muarc.ident.factors import _zpk_tf, fit_percent, refine_factors
-from muarc.ident.ratfit import RationalFit, _factor_of, _weights
+from muarc.ident.factors import _factor_of, _zpk_tf, fit_percent, refine_factors
+from muarc.ident.ratfit import RationalFit, _weights
 
 __all__ = ["refine_product"]
 
@@ -56,6 +56,19 @@ def refine_product(
     omega = finite_1d("omega", omega)
     H = finite_1d("H", H, complex_ok=True)
     same_length(omega=omega, H=H)
+    return _refine_product(omega, H, fits, variance=variance, weight=weight, band=band)
+
+
+def _refine_product(
+    omega: np.ndarray,
+    H: np.ndarray,
+    fits: Sequence[RationalFit],
+    *,
+    variance: np.ndarray | None = None,
+    weight: np.ndarray | None = None,
+    band: tuple[float, float] | None = None,
+) -> tuple[tuple[RationalFit, ...], float, str]:
+    """:func:`refine_product` on checked ``omega`` (rad/s), ``H``: finite, 1-D, one length."""
     m = np.ones(len(omega), bool) if band is None else (omega >= band[0]) & (omega <= band[1])
     w = _weights(
         H[m],

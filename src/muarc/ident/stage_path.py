@@ -15,8 +15,7 @@ from scipy.signal import find_peaks
 from muarc.ident._checks import check_band
 from muarc.ident.errors import FitError
 from muarc.ident.select import heldout_error, heldout_mask, noise_floor
-from muarc.ident.stagefit import DEFAULT_BANDS, fit_stage_model
-from muarc.io.frf import FRFData
+from muarc.ident.stagefit import DEFAULT_BANDS, _check_stage_options, _fit_stage_model
 
 # stage_branch and stage_predicts_better are steps of identify_from_data, not a public face
 __all__ = ["auto_split"]
@@ -100,8 +99,12 @@ def stage_predicts_better(w, H, variance, choice, n_modes, lag, high_orders, say
             warnings.simplefilter("ignore", RuntimeWarning)
             split, _ = auto_split(w[train], H[train], nm)
             top = min(float(w[-1]), 5.0 * split)
-            st = fit_stage_model(
-                FRFData(w[train], H[train], variance=variance[train]),
+            # the first fit's band (w[0], split) lies inside the checked lines
+            nm = _check_stage_options(nm, split, float(w[0]), top, high_orders)
+            st = _fit_stage_model(
+                w[train],
+                H[train],
+                variance[train],
                 split=split,
                 omega_min=float(w[0]),
                 omega_max=top,
@@ -157,9 +160,15 @@ def stage_branch(w, H, variance, n_modes, lag, high_orders, band, split, say):
                 "fit without it (--no-high)"
             )
     bands = tuple(b for b in DEFAULT_BANDS if b[0] < band[1] and b[1] > band[0]) or (band,)
-    stage = fit_stage_model(
-        FRFData(w, H, variance=variance),
-        split=split if split is not None else 1.0,
+    split_fit = split if split is not None else 1.0
+    n_modes = _check_stage_options(
+        n_modes, split_fit, band[0], band[1], high_orders, with_band=True
+    )
+    stage = _fit_stage_model(
+        w,
+        H,
+        variance,
+        split=split_fit,
         omega_min=band[0],
         omega_max=band[1],
         g3_orders=high_orders,

@@ -32,8 +32,16 @@ from muarc.errors import MuarcTypeError
 from muarc.ident.errors import FitError
 from muarc.ident.factors import _sections
 from muarc.ident.frf import FRFEstimate
-from muarc.ident.ratfit import RationalFit, band_errors, fit_rational
-from muarc.ident.ratfit_refine import refine_product
+from muarc.ident.ratfit import (
+    RationalFit,
+    _check_band_pair,
+    _check_data,
+    _check_lines,
+    _check_orders,
+    _fit_rational,
+    band_errors,
+)
+from muarc.ident.ratfit_refine import _refine_product
 
 __all__ = ["DEFAULT_BANDS", "StageMode", "StageModel", "fit_stage_model"]
 
@@ -213,6 +221,34 @@ def fit_stage_model(
     (0.5, 200.0, 316.2)
     """
     w, H, var = _frf_arrays(frf)
+    n_modes = _check_stage_options(n_modes, split, omega_min, omega_max, g3_orders)
+    w, H = _check_data(w, H)
+    var = _check_lines(w, H, var, None, None, None)[0]
+    _check_first_band(split, omega_min, omega_max, g3_orders)
+    return _fit_stage_model(
+        w,
+        H,
+        var,
+        split=split,
+        omega_min=omega_min,
+        omega_max=omega_max,
+        g3_orders=g3_orders,
+        g3_starts=g3_starts,
+        bands=bands,
+        n_modes=n_modes,
+        lag=lag,
+    )
+
+
+def _check_stage_options(
+    n_modes, split, omega_min, omega_max, g3_orders, *, with_band: bool = False
+) -> int:
+    """``n_modes`` as an int >= 0 and the split inside the band (rad/s), else :class:`FitError`.
+
+    ``with_band``: also the band of the first rational fit (up to the split, or the whole
+    band without G3), for callers whose lines are checked; :func:`fit_stage_model` checks
+    it after the lines, where the rational fit's own checks had it.
+    """
     n_modes = int(n_modes)
     if n_modes < 0:
         raise FitError(f"n_modes must be >= 0, got {n_modes}")
@@ -222,6 +258,34 @@ def fit_stage_model(
         )
     if not omega_min < omega_max:
         raise FitError(f"need omega_min < omega_max (rad/s), got {omega_min}, {omega_max}")
+    if with_band:
+        _check_first_band(split, omega_min, omega_max, g3_orders)
+    return n_modes
+
+
+def _check_first_band(split, omega_min, omega_max, g3_orders) -> None:
+    """The band (rad/s) of the first rational fit: up to the split, or the whole band
+    without G3 (a finite pair ``0 <= lo <= hi``), else :class:`FitError`."""
+    _check_band_pair((omega_min, omega_max if g3_orders is None else split))
+
+
+def _fit_stage_model(
+    w: np.ndarray,
+    H: np.ndarray,
+    var: np.ndarray | None,
+    *,
+    split: float = 1000.0,
+    omega_min: float = 5.0,
+    omega_max: float = 5000.0,
+    g3_orders: tuple[int, int] | None = (7, 8),
+    g3_starts: tuple[float, ...] = (0.8, 1.3),
+    bands: tuple[tuple[float, float], ...] = DEFAULT_BANDS,
+    n_modes: int = 1,
+    lag: bool = True,
+) -> StageModel:
+    """:func:`fit_stage_model` on checked inputs: ``w > 0`` (rad/s), ``H`` and ``var`` finite,
+    1-D, of one length; the options as :func:`_check_stage_options` returns and passes them.
+    """
     nz, npl = 2 * n_modes, 2 * n_modes + 1 + int(lag)
     if g3_orders is None:
         return _finish(
@@ -235,23 +299,24 @@ def fit_stage_model(
             (omega_min, omega_max),
             bands,
         )
-    low0 = fit_rational(w, H, nz, npl, variance=var, band=(omega_min, split), fixed_poles=(0.0,))
+    low0 = _fit_rational(w, H, nz, npl, variance=var, band=(omega_min, split), fixed_poles=(0.0,))
     # the SK start of the 8th-order G3 can land in a poor local solution (a noise-fitting
     # pole pair at the band edge): start from a few upper limits, keep the best joint fit
     best = None
     for top in sorted({omega_max, *(f * omega_max for f in g3_starts)}):
         m = (w >= split) & (w <= top)
         try:
-            high0 = fit_rational(
+            # G3's orders are the caller's: a pair no proper factor has fails each start,
+            # like a start that lands badly, and the loop reports that no start fitted
+            high0 = _fit_rational(
                 w[m],
                 H[m],
-                g3_orders[0],
-                g3_orders[1],
+                *_check_orders(g3_orders[0], g3_orders[1]),
                 variance=None if var is None else var[m],
                 known=low0(1j * w[m]),
                 dc_gain=1.0,
             )
-            (low, high), fitp, status = refine_product(
+            (low, high), fitp, status = _refine_product(
                 w, H, [low0, high0], variance=var, band=(omega_min, omega_max)
             )
             _split_low(low, n_modes, lag)
@@ -273,7 +338,7 @@ def fit_stage_model(
 
 def _fit_low_only(w, H, var, nz, npl, omega_min, omega_max):
     """Low-band structure over the whole band (no high-frequency factor)."""
-    low = fit_rational(
+    low = _fit_rational(
         w, H, nz, npl, variance=var, band=(omega_min, omega_max), fixed_poles=(0.0,)
     )
     return low, low.fit_percent, low.status

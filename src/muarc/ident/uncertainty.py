@@ -30,8 +30,9 @@ from scipy.optimize import least_squares
 
 from muarc.ident._checks import check_int, check_real, finite_1d, same_length
 from muarc.ident.errors import FitError
-from muarc.ident.factors import FactorSpec, _Factor, _zpk_tf
-from muarc.ident.ratfit import _factor_of, fit_rational
+from muarc.ident.factors import FactorSpec, _Factor, _factor_of, _zpk_tf
+from muarc.ident.ratfit import _fit_rational
+from muarc.io.frf import as_frf_data
 
 __all__ = ["UncertaintyWeight", "error_bound", "fit_uncertainty_weight"]
 
@@ -83,17 +84,26 @@ def error_bound(
     nominal = finite_1d("nominal", nominal, complex_ok=True)
     same_length(H=H, nominal=nominal)
     k_sigma = check_real("k_sigma", k_sigma, FitError, lo=0.0, lo_open=False)
-    if variance is None:
-        std = np.zeros(len(H))
-    else:
-        var = finite_1d("variance", variance)
-        same_length(H=H, variance=var)
-        if np.any(var < 0):
-            i = int(np.flatnonzero(var < 0)[0])
+    if variance is not None:
+        variance = finite_1d("variance", variance)
+        same_length(H=H, variance=variance)
+        if np.any(variance < 0):
+            i = int(np.flatnonzero(variance < 0)[0])
             raise FitError(
-                f"variance must be >= 0 at every line, got {float(var[i])!r} at index {i}"
+                f"variance must be >= 0 at every line, got {float(variance[i])!r} at index {i}"
             )
-        std = np.sqrt(var)
+    return _error_bound(H, nominal, kind, variance, k_sigma)
+
+
+def _error_bound(
+    H: np.ndarray, nominal: np.ndarray, kind: str, variance: np.ndarray | None, k_sigma: float
+) -> np.ndarray:
+    """:func:`error_bound` on checked arrays (complex 1-D of one length, ``variance >= 0``).
+
+    Only what no input check can promise is tested here: a multiplicative bound needs
+    ``nominal != 0`` at every line (a model's response may vanish where the data do not).
+    """
+    std = np.zeros(len(H)) if variance is None else np.sqrt(variance)
     if kind == "additive":
         return np.abs(H - nominal) + k_sigma * std
     zero = nominal == 0
@@ -208,7 +218,7 @@ def _fit_order(
     # start 1: rational fit of the minimum-phase complex response with that magnitude
     target = np.exp(logb + 1j * _bode_phase(w, logb))
     try:
-        mp = fit_rational(w, target, n, n, minimum_phase=True, w0=w0)
+        mp = _fit_rational(w, target, n, n, minimum_phase=True, w0=w0)
         starts.append(_factor_of(mp))
     except (FitError, np.linalg.LinAlgError, ValueError):
         pass
@@ -303,11 +313,34 @@ def fit_uncertainty_weight(
     if order is not None:
         orders = [check_int("order", order, 0, FitError)]
     else:
-        orders = list(range(1, check_int("max_order", max_order, 1, FitError) + 1))
-    n_bins = check_int("n_bins", n_bins, 1, FitError)
-    penalty = check_real("penalty", penalty, FitError, lo=0.0)
-    order_tol_db = check_real("order_tol_db", order_tol_db, FitError, lo=0.0, lo_open=False)
-    hold_below = check_real("hold_below", hold_below, FitError, lo=1.0, lo_open=False)
+        orders = _weight_orders(max_order)
+    return _fit_uncertainty_weight(
+        omega,
+        bound,
+        orders,
+        check_int("n_bins", n_bins, 1, FitError),
+        check_real("penalty", penalty, FitError, lo=0.0),
+        check_real("order_tol_db", order_tol_db, FitError, lo=0.0, lo_open=False),
+        check_real("hold_below", hold_below, FitError, lo=1.0, lo_open=False),
+    )
+
+
+def _weight_orders(max_order: object) -> list[int]:
+    """The orders ``1 .. max_order`` that :func:`fit_uncertainty_weight` tries (checked)."""
+    return list(range(1, check_int("max_order", max_order, 1, FitError) + 1))
+
+
+def _fit_uncertainty_weight(
+    omega: np.ndarray,
+    bound: np.ndarray,
+    orders: list[int],
+    n_bins: int = 120,
+    penalty: float = 30.0,
+    order_tol_db: float = 1.0,
+    hold_below: float = 1e3,
+) -> UncertaintyWeight:
+    """:func:`fit_uncertainty_weight` on checked inputs: ``omega > 0`` and ``bound > 0``
+    finite 1-D float arrays of one length, the orders to try, the options as floats/ints."""
     wb, bb = _envelope(omega, bound, n_bins)
     if hold_below > 1.0:
         # pseudo-bins, half a decade apart, at the lowest bin's bound: they shape the
@@ -358,3 +391,41 @@ def fit_uncertainty_weight(
         history=tuple((r[0], r[1]) for r in results),
         status="converged",
     )
+
+
+def _cover_weight(w, H, variance, nominal, k_sigma, spread, orders, say) -> UncertaintyWeight:
+    """The multiplicative weight covering the data ``H`` (and the ``spread`` FRFs) about
+    ``nominal`` on the lines ``w`` (rad/s); checked data, ``orders`` to try, ``say`` reports."""
+    bound = _error_bound(H, nominal, "multiplicative", variance, k_sigma)
+    for other in spread:
+        bound = np.maximum(bound, _spread_bound(other, w, nominal, k_sigma))
+    if spread:
+        say(f"uncertainty weight: covers {len(spread)} further FRF(s) of the stage")
+    # the data are checked, the model's response is not: |H / P - 1| overflows to inf
+    # (or is NaN) where P is tiny (or not finite), and no weight covers that
+    bound = finite_1d("bound", np.maximum(bound, 1e-6))
+    return _fit_uncertainty_weight(w, bound, orders)
+
+
+def _spread_bound(frf, w: np.ndarray, nominal: np.ndarray, k_sigma: float) -> np.ndarray:
+    """Multiplicative deviation of another FRF of the stage from ``nominal`` on ``w`` (rad/s).
+
+    The other file is interpolated on log omega (log-magnitude and unwrapped phase,
+    which vary slowly there); lines outside its range get 0 (no information).
+    """
+    d = as_frf_data(frf)
+    lw = np.log(d.omega)
+    inside = (w >= d.omega[0]) & (w <= d.omega[-1])
+    out = np.zeros(w.size)
+    if not inside.any():
+        raise FitError(
+            f"{d.source}: its lines ({d.omega[0]:.4g} ... {d.omega[-1]:.4g} rad/s) do not "
+            f"overlap the fit band ({w[0]:.4g} ... {w[-1]:.4g} rad/s)"
+        )
+    x = np.log(w[inside])
+    mag = np.interp(x, lw, np.log(np.abs(d.H)))
+    ph = np.interp(x, lw, np.unwrap(np.angle(d.H)))
+    Hk = np.exp(mag + 1j * ph)
+    var = None if d.variance is None else np.interp(x, lw, d.variance)
+    out[inside] = _error_bound(Hk, nominal[inside], "multiplicative", var, k_sigma)
+    return out
