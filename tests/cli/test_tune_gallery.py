@@ -23,9 +23,9 @@ from muarc.cli import main
 from muarc.io import load_model
 from tests.stage_gallery import NOISE, PID_BANDWIDTH_HZ, physics
 
-# ~20-60 s a stage, ~3-5 min in all, on a shared 2-core machine (multi-start SLSQP on ~2400
-# points per FRF); what it checks that tests/design/test_frf_tune.py cannot: the defaults
-# on four stages of unlike physics, judged on the true sampled plant, not on the lines
+# 2-4 s of CPU a stage (multi-start SLSQP on ~2400 points per FRF), about 25 s of CPU in
+# all with the start-up; what it checks that tests/design/test_frf_tune.py cannot: the
+# defaults on four stages of unlike physics, judged on the true sampled plant, not on the lines
 pytestmark = pytest.mark.slow
 
 

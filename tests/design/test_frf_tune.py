@@ -173,3 +173,30 @@ def test_tune_says_the_best_margin_when_unreachable():
     w, H = _mass_frf()
     with pytest.raises(DesignFailedError, match=r"disk margin 1\.9 on every FRF.*best reached"):
         tune_on_frfs([(w, H)], 1000.0, structure="pid,lowpass", margin=1.9, n_starts=1)
+
+
+@pytest.mark.parametrize("s_max", [None, 2.0])
+def test_search_constraints_have_their_exact_jacobian(s_max):
+    from muarc.design import frf_tune_opt as fo
+    from muarc.design.frf_tune import _Constraints
+
+    fs = 1000.0
+    w, H = _mass_frf()
+    prob = fo._Problem([refine_frf(w, H, 3)], fs, 1.0)
+    tun = fo._blocks(fo.parse_structure("pid,notch,lowpass2"), TWO_PI * 20.0, fs, [150.0])
+    th = fo._normalised(prob, tun, 20.0) + 0.05 * np.random.default_rng(0).standard_normal(
+        tun.nparam
+    )
+    x = np.append(th, math.log(TWO_PI * 10.0))
+    cons = _Constraints(prob, tun, {"axis": [3]}, math.log(1 / 0.525), 0.7, s_max, 3)
+    c = cons.values(x).copy()
+    J = cons.jacobian(x, np.arange(c.size))
+    assert np.all(np.isfinite(c)) and np.any(J[:, -1] != 0)
+    h = 1e-6
+    for q in range(x.size):
+        e = np.zeros_like(x)
+        e[q] = h
+        fd = (cons.values(x + e) - cons.values(x - e).copy()) / (2 * h)
+        # central differences: truncation ~h^2 c''' and rounding ~1e-16 |c| / h; the rows
+        # are logs and angles of O(1) with derivatives up to ~1e2: 1e-7 of the largest
+        assert np.abs(fd - J[:, q]).max() <= 1e-7 * max(np.abs(J).max(), 1.0), q

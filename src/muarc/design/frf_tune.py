@@ -43,6 +43,7 @@ import numpy as np
 
 from muarc.design.errors import DesignError
 from muarc.design.margins import extra_margins
+from muarc.robust.tuning.response import series_response
 
 __all__ = [
     "FRFCertificateError",
@@ -394,3 +395,99 @@ def refine_frf(omega, H, n_between: int = 3) -> tuple[np.ndarray, np.ndarray]:
         ws += [wi, w[i + 1 : i + 2]]
         Hs += [h, H[i + 1 : i + 2]]
     return np.concatenate(ws), np.concatenate(Hs)
+
+
+class _Constraints:
+    """The constraints of the local search of :func:`muarc.design.frf_tune_opt.tune_on_frfs`.
+
+    At ``x = (theta, t)``, with their exact Jacobian (``prob`` holds the FRFs ``G`` =
+    sign * H * hold, their w-plane points ``nu`` and the points ``nu_hi`` above the top
+    lines; ``tun`` the block chain; ``refine`` points lie between adjacent lines).
+
+    Every row ``i`` depends on ``K`` at one or two points: ``dc_i / dtheta = Re(dK[:, p_i]
+    w_i + dK[:, q_i] v_i)``, so that the Jacobian of any subset of rows costs one
+    evaluation of ``dK`` and a gather.  With ``R = 1 + L`` and ``L = G K``:
+    ``d log|z| = Re(dz / z)``, ``d arg z = Im(dz / z)``, ``S - 1/2 = (1 - L) / (2 R)``;
+    ``dK`` from :func:`muarc.robust.tuning.response.series_response`.  Non-finite values
+    become -1e3 (a violated constraint) with a zero gradient.
+    """
+
+    def __init__(self, prob, tun, ctx, lim: float, step: float, s_max, refine: int) -> None:
+        self.prob, self.tun, self.ctx, self.refine = prob, tun, ctx, refine
+        self.lim, self.step, self.s_max = lim, step, s_max
+        self.s = 1j * np.concatenate(prob.nu + prob.nu_hi)
+        self.x = None
+        self.best = None  # the point of highest t seen that meets every row
+
+    def _at(self, x) -> None:
+        if self.x is not None and np.array_equal(x, self.x):
+            return
+        self.x = np.array(x, float)
+        with np.errstate(all="ignore"):  # SLSQP asks the Jacobian at nearly every point
+            K, self.dK = series_response(self.tun.parts, x[:-1], self.s)
+            self._rows(K, math.exp(x[-1]))
+        if np.min(self.c) >= -1e-6 and (self.best is None or x[-1] > self.best[-1]):
+            self.best = self.x
+
+    def _rows(self, K, wb: float) -> None:
+        rows: list = []  # (c, p, w, q, v, dc/dt)
+
+        def add(c, p, w, q=0, v=0.0, dt=0.0):
+            c = np.atleast_1d(np.asarray(c, float))
+            rows.append(tuple(np.broadcast_to(z, c.shape) for z in (c, p, w, q, v, dt)))
+
+        o, pr, j = 0, self.prob, -1j
+        for G, w, n in zip(pr.G, pr.w, self.ctx["axis"], strict=True):
+            N = w.size
+            L = G * K[o : o + N]
+            R = 1.0 + L
+            # the certificate's conditions as smooth constraints: |L| <= 1/2 at the top line,
+            # >= 1.5 at the lowest (with integrators), phase steps of 1 + L below the bound
+            # and the phase at the lowest line within 140 deg of the integrators' asymptote
+            add(math.log(0.5) - math.log(abs(L[-1])), o + N - 1, -G[-1] / L[-1])
+            if n > 0:
+                ang = float(np.angle(R[0] * np.exp(1j * n * math.pi / 2.0)))
+                add(math.log(abs(L[0]) / 1.5), o, G[0] / L[0])
+                add(math.radians(140.0) - abs(ang), o, -np.sign(ang) * j * G[0] / R[0])
+            else:
+                add(np.ones(2), o, 0.0)
+            # the travel of the phase between measured lines (every refine-th point)
+            g = np.angle(R[1:] / R[:-1]).reshape(-1, self.refine + 1).sum(axis=1)
+            i0 = np.arange(g.size) * (self.refine + 1)
+            i1 = i0 + self.refine + 1
+            sg = np.sign(g)
+            add(self.step - np.abs(g), o + i1, -sg * j * G[i1] / R[i1], o + i0,
+                sg * j * G[i0] / R[i0])  # fmt: skip
+            idx, GR = o + np.arange(N), G / R
+            add(self.lim - np.log(np.abs(1.0 / R - 0.5)), idx, G / (1.0 - L) + GR)
+            # |W_t S| <= 1 with W_t = (s/10 + e^t) / (s + 1e-6 e^t)
+            num, den = 1j * w / 10.0 + wb, 1j * w + 1e-6 * wb
+            dlogW = (wb / num).real - (1e-6 * wb / den).real
+            add(-np.log(np.abs(num / den) / np.abs(R)), idx, GR, dt=-dlogW)
+            if self.s_max is not None:
+                add(math.log(self.s_max) + np.log(np.abs(R)), idx, GR)
+            o += N
+        for nu, g in zip(pr.nu_hi, pr.top, strict=True):
+            k = K[o : o + nu.size]
+            add(math.log(0.5) - np.log(g * np.abs(k)), o + np.arange(nu.size), -1.0 / k)
+            o += nu.size
+        c, p, w, q, v, dt = (np.concatenate(z) for z in zip(*rows, strict=True))
+        bad = ~(np.isfinite(c) & np.isfinite(w) & np.isfinite(v) & np.isfinite(dt))
+        c[bad], w[bad], v[bad], dt[bad] = -1e3, 0.0, 0.0, 0.0
+        self.c, self.p, self.w, self.q, self.v, self.dt = c, p, w, q, v, dt
+
+    def values(self, x) -> np.ndarray:
+        """Every constraint (>= 0 required)."""
+        self._at(x)
+        return self.c
+
+    def jacobian(self, x, sel) -> np.ndarray:
+        """``d c[sel] / dx``, shape ``(len(sel), len(x))``."""
+        self._at(x)
+        J = np.empty((sel.size, self.x.size))
+        with np.errstate(all="ignore"):
+            dth = self.dK[:, self.p[sel]] * self.w[sel] + self.dK[:, self.q[sel]] * self.v[sel]
+        J[:, :-1] = dth.real.T
+        J[:, -1] = self.dt[sel]
+        J[~np.all(np.isfinite(J), axis=1)] = 0.0
+        return J

@@ -28,11 +28,13 @@ import numpy as np
 import scipy.linalg
 from scipy.optimize import minimize
 
+from muarc.blas_threads import one_blas_thread
 from muarc.design.errors import DesignFailedError, WeightSpecError
 from muarc.design.frf_tune import (
     FRFCertificateError,
     FRFLoopMetrics,
     NyquistCertificate,
+    _Constraints,
     count_axis_poles,
     hold_and_delay,
     loop_metrics,
@@ -42,6 +44,7 @@ from muarc.design.frf_tune import (
 )
 from muarc.design.margins import w_plane_frequency
 from muarc.errors import MuarcInputError
+from muarc.robust.tuning.response import series_response
 from muarc.robust.tuning.structures import (
     PI,
     PID,
@@ -63,6 +66,9 @@ DEFAULT_STRUCTURE = "pid,notch:2,lowpass2"
 _KINDS = ("pid", "pi", "gain", "leadlag", "lowpass", "lowpass1", "lowpass2", "notch")
 _INTEGRATORS = {"pid": 1, "pi": 1}
 _REFINE = 3  # points the search inserts between adjacent measured lines
+_SCREEN = 0.3  # constraints within this of active (log |.| or rad) form SLSQP's working set
+_GUARD = 16  # ... with every _GUARD-th one
+_FTOL = 1e-5  # SLSQP's tolerance on t = log(bandwidth) and on its constraints
 
 
 def parse_structure(spec: str) -> tuple[tuple[str, int], ...]:
@@ -188,22 +194,6 @@ class _Problem:
         return [G * k for G, k in zip(self.G, K, strict=True)]
 
 
-def _small_response(a, b, c, d, s: np.ndarray) -> np.ndarray:
-    """``c (sI - a)^-1 b + d`` of a block with at most 2 states (closed form), else a solve."""
-    k = a.shape[0]
-    if k == 0:
-        return np.full(s.shape, d[0, 0], complex)
-    if k == 1:
-        return c[0, 0] * b[0, 0] / (s - a[0, 0]) + d[0, 0]
-    if k == 2:
-        det = (s - a[0, 0]) * (s - a[1, 1]) - a[0, 1] * a[1, 0]
-        x0 = (s - a[1, 1]) * b[0, 0] + a[0, 1] * b[1, 0]
-        x1 = a[1, 0] * b[0, 0] + (s - a[0, 0]) * b[1, 0]
-        return (c[0, 0] * x0 + c[0, 1] * x1) / det + d[0, 0]
-    x = np.linalg.solve(s[:, None, None] * np.eye(k) - a, np.broadcast_to(b, (s.size, k, 1)))
-    return (c @ x)[:, 0, 0] + d[0, 0]
-
-
 class _Chain(Tunable):
     """A :class:`~muarc.robust.tuning.structures.Tunable` series of blocks, evaluated
     block by block."""
@@ -217,13 +207,7 @@ class _Chain(Tunable):
 
     def response(self, theta, nu: np.ndarray) -> np.ndarray:
         """``K(j nu)`` (the product of the blocks' responses)."""
-        vals = [p.value(t) for p, t in zip(self.params, np.asarray(theta, float), strict=True)]
-        out, i, s = np.ones(nu.shape, complex), 0, 1j * nu
-        for blk in self.parts:
-            n = len(blk.params)
-            out = out * _small_response(*blk.realize(vals[i : i + n]), s)
-            i += n
-        return out
+        return series_response(self.parts, theta, 1j * np.asarray(nu, float), grad=False)[0]
 
 
 def _blocks(parts, wc: float, fs: float, notches: list[float]):
@@ -293,43 +277,23 @@ def _local(prob, tun, theta0, alpha_d, s_max, ctx, rounds: int = 6):
     ``W_t(s) = (s/10 + e^t) / (s + 1e-6 e^t)`` asks ``|S| <~ w / e^t`` below ``e^t``
     (rad/s): the smooth stand-in of the |S| bandwidth (Skogestad & Postlethwaite, 2nd ed.,
     eq. 2.72); the disk margin is ``log |S - 1/2| <= log(1 / alpha)`` on every line.
+
+    The constraints are semi-infinite in frequency: SLSQP sees those within ``_SCREEN``
+    of active and every ``_GUARD``-th (with exact gradients,
+    :class:`muarc.design.frf_tune._Constraints`), the whole set is checked at every point
+    SLSQP returns, and the rows it violated join the working set before the search goes
+    on from the best point that met every row (an exchange method, Hettich & Kortanek,
+    SIAM Review 35(3), 1993, sec. 7).
     """
-    lim = math.log(1.0 / alpha_d)
-    step = math.radians(0.9 * ctx["max_step"])
-
-    def cons(x):
-        th, t = x[:-1], x[-1]
-        out = []
-        Ls = prob.loops(tun, th)
-        for L, w, n in zip(Ls, prob.w, ctx["axis"], strict=True):
-            # the certificate's conditions as smooth constraints: |L| <= 1/2 at the top line,
-            # >= 1.5 at the lowest (with integrators), phase steps of 1 + L below the bound
-            # and the phase at the lowest line within 140 deg of the integrators' asymptote
-            dev = abs(np.angle((1.0 + L[0]) * np.exp(1j * n * math.pi / 2.0)))
-            out.append([math.log(0.5) - math.log(abs(L[-1])),
-                        math.log(abs(L[0]) / 1.5) if n > 0 else 1.0,
-                        math.radians(140.0) - dev if n > 0 else 1.0])  # fmt: skip
-            # the travel of the phase between measured lines (every REFINE-th point)
-            d = np.angle((1.0 + L[1:]) / (1.0 + L[:-1]))
-            out.append(step - np.abs(d.reshape(-1, _REFINE + 1).sum(axis=1)))
-            S = 1.0 / (1.0 + L)
-            wb = math.exp(t)
-            W = np.abs((1j * w / 10.0 + wb) / (1j * w + 1e-6 * wb))
-            out.append(lim - np.log(np.abs(S - 0.5)))
-            out.append(-np.log(W * np.abs(S)))
-            if s_max is not None:
-                out.append(math.log(s_max) - np.log(np.abs(S)))
-        out.append(prob.above_top(tun, th))
-        c = np.concatenate(out)
-        return np.where(np.isfinite(c), c, -1e3)
-
+    cons = _Constraints(prob, tun, ctx, math.log(1.0 / alpha_d),
+                        math.radians(0.9 * ctx["max_step"]), s_max, _REFINE)  # fmt: skip
     # the start's t: the largest with |W_t S| <= 1 (a few halvings from its bandwidth)
     L0 = prob.loops(tun, theta0)
     bw = min(s_bandwidth(w, np.abs(1.0 / (1.0 + L))) for w, L in zip(prob.w, L0, strict=True))
     t0 = math.log(bw if bw == bw else prob.w[0][0])
     x0 = np.append(theta0, t0)
     for _ in range(12):
-        if np.min(cons(x0)[np.isfinite(cons(x0))]) >= -1e-9:
+        if np.min(cons.values(x0)) >= -1e-9:
             break
         x0[-1] -= 0.2
     grad = np.zeros(x0.size)
@@ -338,16 +302,34 @@ def _local(prob, tun, theta0, alpha_d, s_max, ctx, rounds: int = 6):
     # theta within +-3 of the start (a factor e^3 ~ 20 on a free parameter): no overflow
     bounds = [(t - 3.0, t + 3.0) for t in theta0] + [(lo_t, hi_t)]
     x = x0
-    for _ in range(rounds):  # SLSQP may stop short on a kink: restart where it stopped
+    c0 = cons.values(x0)
+    # near-active rows, and every _GUARD-th row so that no band is left unguarded
+    act = (c0 < _SCREEN) | (np.arange(c0.size) % _GUARD == 0)
+    for _ in range(rounds + 4):  # SLSQP may stop short on a kink: restart where it stopped
+        sel = np.flatnonzero(act)
+        # SLSQP ends within _FTOL of its constraints: ask them with that much to spare
+        con = {"type": "ineq", "fun": lambda x, sel=sel: cons.values(x)[sel] - _FTOL,
+               "jac": lambda x, sel=sel: cons.jacobian(x, sel)}  # fmt: skip
         with np.errstate(all="ignore"):
             r = minimize(lambda x: -x[-1], x, jac=lambda x: grad, method="SLSQP",
-                         constraints=[{"type": "ineq", "fun": cons}], bounds=bounds,
-                         options={"maxiter": 150, "ftol": 1e-6})  # fmt: skip
-        ok = np.all(np.isfinite(r.x)) and np.min(cons(r.x)) >= -1e-6
+                         constraints=[con], bounds=bounds,
+                         options={"maxiter": 150, "ftol": _FTOL})  # fmt: skip
+        c = cons.values(r.x).copy() if np.all(np.isfinite(r.x)) else None
+        ok = c is not None and np.min(c) >= -1e-6
+        if c is not None and not ok and np.any((c < -1e-6) & ~act):
+            # rows the working set missed: search again with them, from the best point
+            # that met every row on the way
+            act |= c < _SCREEN
+            x = cons.best if cons.best is not None and cons.best[-1] > x[-1] else x
+            continue
         if not ok or r.x[-1] < x[-1] + 0.01:
             x = r.x if ok and r.x[-1] > x[-1] else x
             break
         x = r.x
+        act |= c < _SCREEN
+        rounds -= 1
+        if rounds <= 0:
+            break
     return x[:-1]
 
 
@@ -413,6 +395,7 @@ def _sweep(prob, parts, fs, notches, fcs, ctx):
     return rows
 
 
+@one_blas_thread()  # many small SLSQP subproblems: idle OpenBLAS threads would only spin
 def tune_on_frfs(
     frfs,
     sample_rate_hz: float,

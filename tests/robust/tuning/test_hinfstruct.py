@@ -227,6 +227,33 @@ def test_constraints_alpha_damping_stable_controller():
     assert np.all(np.linalg.eigvals(res.K.A).real < 0)
 
 
+@pytest.mark.filterwarnings("ignore:connect\\(\\) is deprecated:FutureWarning")
+def test_a_k_pole_right_of_the_axis_is_mirrored():
+    # the weight 1/(s + 1e-5) asks for integral action: the optimal order-1 K has its pole
+    # at the axis, where an unconstrained search may leave it at +9.5e-7 rad/s (this K,
+    # gamma 0.32423); the default of hinfstruct mirrors it to -9.5e-7 at the same norm
+    from muarc.robust.tuning.hinfstruct import _mirrored
+    from muarc.robust.tuning.nonsmooth import NonsmoothResult
+
+    s = ct.tf("s")
+    P = ct.augw(ct.ss(1 / (s + 1)), ct.ss(1 / (s + 1e-5)), ct.ss(ct.tf(0.1, 1)))
+    st = FixedOrder(1, 1, 1)
+    obj = HinfObjective([(tuple(np.asarray(m, float) for m in (P.A, P.B, P.C, P.D)), 1, 1)], st)
+    theta = st.from_matrix(np.array([[9.5e-7, -0.00197726], [-1639.78, 3.24229]]))
+    f, _ = obj(theta)
+    best = NonsmoothResult(theta, f, 1, 1, 0.0, 0.0, "stalled")
+    out = _mirrored(st, obj, best)
+    a = st.matrix(out.x)[0, 0]
+    # shifted by 2 Re + 1e-9 (1 + |lambda|): the mirror image, off the axis if Re was 0
+    assert np.isfinite(f) and a == pytest.approx(-9.5e-7 - 1e-9 * (1 + 9.5e-7), rel=1e-9)
+    # kept only if no worse than 1e-6 relative; moving the pole by 1.9e-6 rad/s against the
+    # weight's 1e-5 moves the low-frequency gain, and the norm, by a few 1e-6
+    assert out.f <= f * (1 + 1e-6) and out.f == pytest.approx(f, rel=1e-5)
+    assert obj(out.x)[0] == out.f
+    # a stable K is returned untouched
+    assert _mirrored(st, obj, out) is out
+
+
 def test_result_records_starts():
     res = hinfstruct(first_order(), 1, 1, rng=np.random.default_rng(0), starts=3)
     assert len(res.starts) == 3
@@ -258,7 +285,11 @@ BAD = [
     (dict(rng=0), RobustTypeError, "rng must be a numpy.random.Generator, got int"),
     (dict(alpha=-1.0), RobustInputError, r"alpha must be in \[0.0, inf\), got -1.0"),
     (dict(min_damping=1.0), RobustInputError, r"min_damping must be in \[0.0, 1.0\), got 1.0"),
-    (dict(stable_controller=1), RobustTypeError, "stable_controller must be a bool, got 1"),
+    (
+        dict(stable_controller=1),
+        RobustTypeError,
+        "stable_controller must be a bool or None, got 1$",
+    ),
     (
         dict(structure=StaticGain(2, 1)),
         PartitionError,
@@ -337,8 +368,8 @@ def test_param_maps_stay_inside_bounds():
 
 
 # --------------------------------------------------------------------------
-# published COMPleib values (slow: two starts each; AC15 ~30 s, HE4 (24 gains, ~3000
-# BFGS iterations per start) ~60 s on one idle core)
+# published COMPleib values (slow: two starts each; AC15 ~3 s, HE4 (24 gains, ~3000
+# BFGS iterations per start) ~23 s of CPU)
 # --------------------------------------------------------------------------
 @pytest.mark.slow
 @pytest.mark.parametrize(("name", "bound"), [("AC15", 15.30), ("HE4", 22.85)])

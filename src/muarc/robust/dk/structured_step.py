@@ -31,9 +31,9 @@ from muarc.robust.tuning.hinfstruct import (
     HinfObjective,
     HinfstructError,
     HinfstructResult,
-    _plants,
-    _verified,
+    generalized_plants,
     tune,
+    verified_result,
 )
 from muarc.robust.tuning.structures import FixedOrder
 
@@ -187,7 +187,7 @@ def structured_kstep(
         raise RobustInputError(f"order must be an int >= 1, found {order!r}")
     if not isinstance(rng, np.random.Generator):
         raise RobustTypeError(f"rng must be a numpy.random.Generator, found {type(rng).__name__}")
-    pds = _plants(P_scaled, nmeas, ncont)
+    pds = generalized_plants(P_scaled, nmeas, ncont)
     structure = FixedOrder(int(order), pds[0].nmeas, pds[0].ncont)
     theta0 = fixed_order_theta(K0, structure)
     obj = HinfObjective(
@@ -213,7 +213,7 @@ def structured_kstep(
         raise HinfstructError(
             f"the warm start K0 ({order} states) did not lead to a stabilising controller"
         )
-    return _verified(pds, structure, obj, best, recs, sum(r.time_s for r in recs))
+    return verified_result(pds, structure, obj, best, recs, sum(r.time_s for r in recs))
 
 
 def structured_synthesis(

@@ -41,12 +41,13 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 
 import control as ct
 import numpy as np
 
+from muarc.blas_threads import one_blas_thread
 from muarc.robust.errors import HinfNumericalError, RobustInputError, RobustTypeError
 from muarc.robust.genplant import ss_arrays
 from muarc.robust.hinf.certify import certify_loop
@@ -66,8 +67,10 @@ __all__ = [
     "HinfstructError",
     "HinfstructResult",
     "StartRecord",
+    "generalized_plants",
     "hinfstruct",
     "tune",
+    "verified_result",
 ]
 
 
@@ -269,7 +272,31 @@ def _check_int(v, name, lo):
     return int(v)
 
 
-def _plants(P, nmeas, ncont):
+def generalized_plants(P, nmeas, ncont) -> list:
+    """The plant(s) ``P`` checked as generalized plants with the same ``nmeas / ncont``.
+
+    Parameters
+    ----------
+    P : control.StateSpace, GeneralizedPlant, or a non-empty list of them
+    nmeas, ncont : int or None
+        Measurements and controls (needed for StateSpace plants).
+
+    Returns
+    -------
+    list of GeneralizedPlant
+
+    Raises
+    ------
+    RobustInputError
+        An empty list, or plants of different ``nmeas / ncont``.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> P = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]], [[0, 0], [0, 1.0], [0, 0]])
+    >>> [(p.nmeas, p.ncont) for p in generalized_plants([P, P], 1, 1)]
+    [(1, 1), (1, 1)]
+    """
     many = isinstance(P, list | tuple)
     plants = list(P) if many else [P]
     if not plants:
@@ -334,6 +361,7 @@ def _starts(structure, rng, nstarts, gain, bw):
     return out
 
 
+@one_blas_thread()  # many small eigen / QP problems: idle OpenBLAS threads would only spin
 def hinfstruct(
     P,
     nmeas: int | None = None,
@@ -345,7 +373,7 @@ def hinfstruct(
     starts: int = 4,
     alpha: float = 0.0,
     min_damping: float = 0.0,
-    stable_controller: bool = False,
+    stable_controller: bool | None = None,
     max_iter: int = 4000,
     time_limit: float = np.inf,
 ) -> HinfstructResult:
@@ -374,8 +402,14 @@ def hinfstruct(
         Closed-loop poles in ``Re <= -alpha`` (rad/s).
     min_damping : float
         Closed-loop poles with damping ratio ``>= min_damping`` (0 <= . < 1).
-    stable_controller : bool
-        Require the controller itself to be stable.
+    stable_controller : bool, optional
+        ``True``: the controller's own poles are constrained to ``Re < 0`` throughout.
+        ``False``: K may be unstable.  Default (None): unconstrained search, then the
+        poles of a :class:`~muarc.robust.tuning.structures.FixedOrder` K that ended in
+        ``Re >= 0`` are mirrored into ``Re < 0`` when that leaves the loop stable and
+        the norm within 1e-6 (an optimum that wants integral action parks a pole on
+        the axis, on either side at no cost; a hard constraint there stalls the search);
+        a K left unstable is named in ``notes``.  Tunable blocks keep their integrators.
     max_iter : int
         BFGS iterations per start and phase.
     time_limit : float
@@ -405,7 +439,7 @@ def hinfstruct(
     (0.707107, -1.0)
     """
     t0 = time.perf_counter()
-    pds = _plants(P, nmeas, ncont)
+    pds = generalized_plants(P, nmeas, ncont)
     ny, nu = pds[0].nmeas, pds[0].ncont
     if rng is None:
         rng = np.random.default_rng(0)
@@ -418,8 +452,12 @@ def hinfstruct(
     max_iter = _check_int(max_iter, "max_iter", 1)
     if time_limit != np.inf:
         time_limit = _check_number(time_limit, "time_limit", 0.0, np.inf, lo_open=True)
+    mirror = stable_controller is None and isinstance(structure, FixedOrder)
+    stable_controller = bool(stable_controller) if stable_controller is None else stable_controller
     if not isinstance(stable_controller, bool):
-        raise RobustTypeError(f"stable_controller must be a bool, got {stable_controller!r}")
+        raise RobustTypeError(
+            f"stable_controller must be a bool or None, got {stable_controller!r}"
+        )
     obj = HinfObjective(
         [((pd.a, pd.b, pd.c, pd.d), ny, nu) for pd in pds],
         structure,
@@ -447,10 +485,82 @@ def hinfstruct(
             f"(alpha={alpha}, min_damping={zeta}, stable_controller={stable_controller}); "
             "try more starts, a higher order or weaker constraints"
         )
-    return _verified(pds, structure, obj, best, recs, time.perf_counter() - t0)
+    if mirror:
+        best = _mirrored(structure, obj, best)
+    res = verified_result(pds, structure, obj, best, recs, time.perf_counter() - t0)
+    re_k = float(np.max(np.linalg.eigvals(res.K.A).real)) if mirror else -np.inf
+    if re_k >= 0.0:
+        note = f"K has a pole at Re = {re_k:.3g} (mirroring it raised the norm or destabilised)"
+        res = replace(res, notes=(*res.notes, note))
+    return res
 
 
-def _verified(pds, structure, obj, best, recs, elapsed) -> HinfstructResult:
+def _mirrored(structure: FixedOrder, obj: HinfObjective, best):
+    """``best`` with its controller poles in ``Re >= 0`` mirrored into ``Re < 0``, if no worse.
+
+    An optimum that wants integral action drives a pole of K onto the axis, where the
+    side it ends on costs nothing in the norm (a pole at +1e-6 rad/s is as good as one at
+    -1e-6 to rounding); a hard ``Re < 0`` constraint there stalls the line searches at the
+    wall.  Each 2 x 2 (1 x 1) block of ``Ak`` with an eigenvalue in ``Re >= 0`` is shifted
+    by ``-(2 Re + eps)`` (its eigenvalues mirrored about the axis); kept when the loop
+    stays stable and its norm rises by at most 1e-6 relative, else ``best`` is returned.
+    """
+    kk = np.array(structure.matrix(best.x), float)
+    k = structure.order
+    moved = False
+    for i in range(0, k, 2):
+        j = min(i + 2, k)
+        blk = kk[i:j, i:j]
+        lam = np.linalg.eigvals(blk)
+        re = float(np.max(lam.real))
+        if re >= 0.0:
+            shift = 2.0 * re + 1e-9 * (1.0 + float(np.max(np.abs(lam))))
+            kk[i:j, i:j] = blk - shift * np.eye(j - i)
+            moved = True
+    if not moved:
+        return best
+    theta = structure.from_matrix(kk)
+    f, _ = obj(theta)
+    if not (np.isfinite(f) and f <= best.f * (1.0 + 1e-6)):
+        return best
+    return replace(best, x=theta, f=float(f))
+
+
+def verified_result(pds, structure, obj, best, recs, elapsed) -> HinfstructResult:
+    """The :class:`HinfstructResult` of the optimiser's ``best`` point, verified loop by loop.
+
+    Each closed loop of ``K = structure.controller(best.x)`` is formed again on the
+    plants ``pds`` (:func:`generalized_plants`), checked stable and its norm computed by
+    AB13DD (:func:`muarc.robust.hinf.certify.certify_loop`); ``gamma`` is their max.
+
+    Parameters
+    ----------
+    pds : list of GeneralizedPlant
+    structure : Structure
+    obj : HinfObjective
+        Unused (kept for the callers' signature).
+    best : NonsmoothResult
+        The point :func:`tune` returned.
+    recs : tuple of StartRecord
+    elapsed : float
+        Wall time to record (s).
+
+    Raises
+    ------
+    HinfstructError
+        A closed loop of the returned K is unstable.
+
+    Examples
+    --------
+    >>> import control as ct, numpy as np
+    >>> from muarc.robust.tuning.structures import StaticGain
+    >>> P = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]], [[0, 0], [0, 1.0], [0, 0]])
+    >>> pds, st = generalized_plants(P, 1, 1), StaticGain(1, 1)
+    >>> obj = HinfObjective([((pds[0].a, pds[0].b, pds[0].c, pds[0].d), 1, 1)], st)
+    >>> best, recs = tune(obj, obj.constraint, [np.array([-0.5])], np.random.default_rng(0))
+    >>> round(verified_result(pds, st, obj, best, recs, 0.0).gamma, 6)  # 1 / sqrt(2)
+    0.707107
+    """
     K = structure.controller(best.x)
     karr = ss_arrays(K)
     gams, cls, mre = [], [], -np.inf
