@@ -4,8 +4,37 @@ The generator lives in the study (:mod:`muarc.studies.chen2013.measurements`) so
 users can write the same files; these names keep the tests short.
 """
 
+from __future__ import annotations
+
+from pathlib import Path
+
 from muarc.studies.chen2013.measurements import TwinMeasurements as TwinData
 from muarc.studies.chen2013.measurements import frf_export as frf_without_variance
 from muarc.studies.chen2013.measurements import twin_measurements as twin_data
 
-__all__ = ["TwinData", "frf_without_variance", "twin_data"]
+__all__ = ["TwinData", "frf_without_variance", "paper_plant_files", "twin_data"]
+
+
+def paper_plant_files(tmp_path_factory) -> Path:
+    """The paper's plant P as a user's files, once per test session (read-only: write beside).
+
+    ``FRF.csv``: P's exact response at 1, 5, ... 4997 Hz (header ``freq_hz,re,im``);
+    ``model.json``: ``muarc identify`` of it with the defaults; ``K.json``: ``muarc design
+    --quick --sample-rate 5000`` of that model (derived weights, no limit on u).
+    """
+    import control as ct
+    import numpy as np
+
+    from muarc.io import FRFData, write_frf
+    from muarc.studies.chen2013 import paper
+    from tests.session_artefacts import run_cli, shared_folder
+
+    def build(wd: Path) -> None:
+        w = 2 * np.pi * np.arange(1.0, 5000.0, 4.0)
+        H = np.asarray(ct.frequency_response(paper.P(), w).complex).ravel()
+        write_frf(wd / "FRF.csv", FRFData(w, H))
+        run_cli(["identify", str(wd / "FRF.csv"), "--out", str(wd / "model.json"), "--quiet"])
+        run_cli(["design", str(wd / "model.json"), "--out", str(wd / "K.json"), "--quick",
+                 "--quiet", "--sample-rate", "5000"])  # fmt: skip
+
+    return shared_folder(tmp_path_factory, "paper_plant_files", build)

@@ -12,18 +12,20 @@ import contextlib
 import io
 import json
 import math
+import shutil
 
 import control as ct
-import numpy as np
 import pytest
 
 from muarc.cli import main
 from muarc.design import analyze_controller, load_weights
 from muarc.io import ModelFile, load_model, save_model
 from muarc.studies.chen2013 import paper
-from tests.stage_gallery import NOISE, physics
+from tests.stage_gallery import designed
 
-# identify + design + analyze through the CLI, twice: about 40 s of CPU on an idle core
+# a design and three analyses through the CLI (the gantry's identify and design are the
+# session's shared ones, which this unit may build): what the unit tests of analyze cannot
+# check, the margins of a CLI design read back from its files alone
 pytestmark = pytest.mark.slow
 
 LOOP_KEYS = ("crossover_hz", "gain_margin_lower", "gain_margin_upper", "phase_margin_deg",
@@ -48,15 +50,16 @@ def _design(wd, model, *extra) -> str:
 
 @pytest.fixture(scope="module")
 def gantry(tmp_path_factory):
-    """The gantry (non-collocated first mode, 250 us delay): identify, default design."""
-    ph = physics()
-    st = ph.stages()["gantry"]
+    """The gantry (non-collocated first mode, 250 us delay): identify, default design.
+
+    The session's shared defaults-only run of the stage gallery (tests/stage_gallery.py),
+    copied: analyze writes beside the files, never into the shared folder.
+    """
+    shared = designed(tmp_path_factory, "gantry")
     wd = tmp_path_factory.mktemp("gantry")
-    ph.write_frf_csv(st, wd / "frf.csv", np.random.default_rng(21), noise=NOISE)
-    with contextlib.redirect_stdout(io.StringIO()):
-        assert main(["identify", str(wd / "frf.csv"), "--out", str(wd / "model.json"),
-                     "--quiet"]) == 0  # fmt: skip
-    return wd, _design(wd, wd / "model.json", "--sample-rate", "2000")
+    for f in ("model.json", "K.json"):
+        shutil.copy2(shared / f, wd / f)
+    return wd, (shared / "design.txt").read_text()
 
 
 @pytest.fixture(scope="module")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import control as ct
 import numpy as np
@@ -10,28 +11,32 @@ import pytest
 
 from muarc.cli import main
 from muarc.io import load_model
-from tests.stage_gallery import NOISE, physics
+from tests.stage_gallery import identified, physics
 
 
 @pytest.fixture(scope="module")
 def flexure(tmp_path_factory):
-    """The flexure voice coil (suspended, collocated + non-collocated mode, 30 us delay)."""
-    ph = physics()
-    st = ph.stages()["flexure_voice_coil"]
-    wd = tmp_path_factory.mktemp("flexure")
-    ph.write_frf_csv(st, wd / "frf.csv", np.random.default_rng(5), noise=NOISE)
-    return st, wd
+    """The flexure voice coil (suspended, collocated + non-collocated mode, 30 us delay).
+
+    Its FRF and default identification are the session's shared run of the stage gallery
+    (tests/stage_gallery.py: ``muarc identify`` in-process, its stdout kept): read-only.
+    """
+    st = physics().stages()["flexure_voice_coil"]
+    return st, identified(tmp_path_factory, st.name)
 
 
-def test_identify_prints_what_an_engineer_asks_first(flexure, capsys):
+def test_identify_prints_what_an_engineer_asks_first(flexure):
     st, wd = flexure
     out = wd / "model.json"
-    assert main(["identify", str(wd / "frf.csv"), "--out", str(out), "--quiet"]) == 0
-    text = capsys.readouterr().out
+    text = (wd / "identify.txt").read_text()
     assert "structure: 'suspended mass + 2 modes + delay'" in text and "held-out error" in text
     assert "suspended mass 0.15" in text and "(25 Hz)" in text
-    assert "mode 1: 800 Hz" in text and ", collocated, anti-resonance" in text
-    assert "mode 2: 2200 Hz" in text and "non-collocated" in text
+    # the modes in Hz, to the 4 digits printed: the identified frequency moves with the noise
+    # by about 0.1 % (800.1 Hz from this FRF), the physics has 800 and 2200 Hz
+    modes = re.findall(r"^mode (\d): ([0-9.]+) Hz, damping [0-9.]+, (\S+),", text, re.MULTILINE)
+    assert [(n, kind) for n, _, kind in modes] == [("1", "collocated"), ("2", "non-collocated")]
+    assert [float(f) for _, f, _ in modes] == pytest.approx([800.0, 2200.0], rel=3e-3)
+    assert ", collocated, anti-resonance" in text
     assert "lag: none" in text and "delay: 30.0 us (Pade order 2" in text
     assert text.count(" dB RMS (") == 4 and "fit: within the noise in every band" in text
     m = load_model(out)
@@ -56,9 +61,9 @@ def test_identify_prints_what_an_engineer_asks_first(flexure, capsys):
     assert 20 * np.log10(W.max()) < -12.0
 
 
-def test_overrides_and_a_poor_fit_reported_as_poor(flexure, capsys):
+def test_overrides_and_a_poor_fit_reported_as_poor(flexure, capsys, tmp_path):
     _, wd = flexure
-    out = wd / "m2.json"
+    out = tmp_path / "m2.json"
     # one mode and no delay for a stage with two and a delay: written, exit 0, marked POOR
     argv = ["identify", str(wd / "frf.csv"), "--out", str(out), "--quiet", "--weight-order",
             "1", "--structure", "suspended", "--modes", "1", "--no-lag", "--no-delay"]  # fmt: skip
@@ -89,9 +94,9 @@ def test_unusable_fit_is_one_line_and_writes_nothing(tmp_path, capsys):
                          "--structure rational")  # fmt: skip
 
 
-def test_rational_structure_is_a_vector_fit(flexure, capsys):
+def test_rational_structure_is_a_vector_fit(flexure, capsys, tmp_path):
     _, wd = flexure
-    out = wd / "rational.json"
+    out = tmp_path / "rational.json"
     argv = ["identify", str(wd / "frf.csv"), "--out", str(out), "--quiet", "--structure",
             "rational", "--no-weight"]  # fmt: skip
     assert main(argv) == 0

@@ -3,16 +3,14 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 
-import control as ct
-import numpy as np
 import pytest
 
 from muarc.cli import main
-from muarc.io import FRFData, write_frf
-from muarc.studies.chen2013 import paper
+from tests.own_stage_data import paper_plant_files
 
 VERBS = ("identify", "design", "analyze", "simulate", "export")
 
@@ -28,34 +26,23 @@ def test_help(verb, capsys):
 
 @pytest.fixture(scope="module")
 def contract(tmp_path_factory):
-    """identify FRF.csv (header freq_hz,re,im) -> design (default weights) -> export."""
+    """identify FRF.csv (header freq_hz,re,im) -> design (default weights) -> export.
+
+    identify and design: the session's shared run (tests/own_stage_data.py), in-process, as
+    here; the process boundary is tested by tests/cli/test_own_stage_e2e.py.
+    """
+    shared = paper_plant_files(tmp_path_factory)
     wd = tmp_path_factory.mktemp("contract")
-    w = 2 * np.pi * np.arange(1.0, 5000.0, 4.0)
-    H = np.asarray(ct.frequency_response(paper.P(), w).complex).ravel()
-    write_frf(wd / "FRF.csv", FRFData(w, H))
+    for f in ("FRF.csv", "model.json", "K.json"):
+        shutil.copy2(shared / f, wd / f)
     assert (wd / "FRF.csv").read_text().splitlines()[0] == "freq_hz,re,im"
-    rc = [
-        main(["identify", str(wd / "FRF.csv"), "--out", str(wd / "model.json"), "--quiet"]),
-        main(
-            [
-                "design",
-                str(wd / "model.json"),
-                "--out",
-                str(wd / "K.json"),
-                "--quick",
-                "--quiet",
-                "--sample-rate",
-                "5000",
-            ]
-        ),
-        main(["export", str(wd / "K.json"), "--c", str(wd / "c"), "--quiet"]),
-    ]
+    rc = main(["export", str(wd / "K.json"), "--c", str(wd / "c"), "--quiet"])
     return wd, rc
 
 
 def test_contract_identify_design_export(contract):
     wd, rc = contract
-    assert rc == [0, 0, 0]
+    assert rc == 0
     m = json.loads((wd / "model.json").read_text())
     assert m["format"] == "muarc-model" and m["format_version"] == 1 and m["kind"] == "plant"
     stage = m["data"]["identification"]["stage"]

@@ -22,8 +22,9 @@ import pytest
 
 from muarc.cli import main
 from muarc.export import compile_shared, find_compiler
-from muarc.io import FRFData, ModelFile, load_model, save_model, write_frf
+from muarc.io import ModelFile, load_model, save_model
 from muarc.studies.chen2013 import paper
+from tests.own_stage_data import paper_plant_files
 
 needs_cc = pytest.mark.skipif(find_compiler() is None, reason="no C compiler on this machine")
 
@@ -45,11 +46,13 @@ def files(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def designed(tmp_path_factory):
-    """identify FRF.csv -> design --u-max 0.3 (the user's path to a limited controller)."""
+    """identify FRF.csv -> design --u-max 0.3 (the user's path to a limited controller).
+
+    The identification of the paper's FRF is the session's shared one; the design runs here.
+    """
     wd = tmp_path_factory.mktemp("designed")
-    w = 2 * np.pi * np.arange(1.0, 5000.0, 4.0)
-    write_frf(wd / "FRF.csv", FRFData(w, np.asarray(ct.frequency_response(paper.P(), w).complex)))
-    assert main(["identify", str(wd / "FRF.csv"), "--out", str(wd / "model.json"), "--quiet"]) == 0
+    # the identification: the session's shared run of muarc identify on this FRF
+    shutil.copy2(paper_plant_files(tmp_path_factory) / "model.json", wd / "model.json")
     argv = [
         "design",
         str(wd / "model.json"),

@@ -15,17 +15,19 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 
 import numpy as np
 import pytest
 
 from muarc.cli import main
 from muarc.io import load_model
-from tests.stage_gallery import NOISE, PID_BANDWIDTH_HZ, physics
+from tests.stage_gallery import PID_BANDWIDTH_HZ, designed, physics
 
 # ~15-25 s a stage on an idle 2-core machine (identification's structure search and the rho
-# search of the design); what it checks that the unit tests cannot: the four verbs chained on
-# files, defaults only, judged on the true plant
+# search of the design, built once per session and shared with the identify and analyze
+# tests); what it checks that the unit tests cannot: the four verbs chained on files,
+# defaults only, judged on the true plant
 pytestmark = pytest.mark.slow
 
 
@@ -40,14 +42,13 @@ STAGES = [pytest.param(n, marks=pytest.mark.xdist_group(f"stage_gallery_{n}"))
 
 @pytest.fixture(scope="module", params=STAGES)
 def chain(request, tmp_path_factory):
-    ph = physics()
-    st = ph.stages()[request.param]
+    # identify and design: the session's shared run of the stage (tests/stage_gallery.py), the
+    # same defaults-only CLI calls, also read by the identify and analyze tests
+    st = physics().stages()[request.param]
+    shared = designed(tmp_path_factory, st.name)
     d = tmp_path_factory.mktemp(st.name)
-    ph.write_frf_csv(st, d / "frf.csv", np.random.default_rng(7), noise=NOISE)
-    fs = f"{st.sample_rate_hz:g}"
-    _run("identify", str(d / "frf.csv"), "--out", str(d / "model.json"), "--quiet")
-    _run("design", str(d / "model.json"), "--out", str(d / "K.json"), "--sample-rate", fs,
-         "--quiet")  # fmt: skip
+    for f in ("model.json", "K.json"):
+        shutil.copy2(shared / f, d / f)
     _run("simulate", str(d / "K.json"), "--model", str(d / "model.json"), "--out",
          str(d / "sim"), "--quiet")  # fmt: skip
     _run("export", str(d / "K.json"), "--c", str(d / "c"), "--quiet")

@@ -44,11 +44,13 @@ def _design(st):
 # default_weights cannot check: the defaults on four stages of unlike physics, from the exact
 # model (tests/cli/test_stage_gallery.py: from the identified one), judged on the true sampled
 # plant.  One xdist work unit per stage (tests/conftest.py), so they run on both workers.
-@pytest.mark.parametrize(
-    "name",
-    [pytest.param(n, marks=[pytest.mark.slow, pytest.mark.xdist_group(f"stage_defaults_{n}")])
-     for n in sorted(PID_BANDWIDTH_HZ)],
-)  # fmt: skip
+STAGES = [
+    pytest.param(n, marks=[pytest.mark.slow, pytest.mark.xdist_group(f"stage_defaults_{n}")])
+    for n in sorted(PID_BANDWIDTH_HZ)
+]
+
+
+@pytest.mark.parametrize("name", STAGES)
 def test_defaults_beat_pid_on_the_true_sampled_plant(physics, name):
     st = physics.stages()[name]
     dw, d, elapsed = _design(st)
@@ -68,12 +70,12 @@ def test_defaults_beat_pid_on_the_true_sampled_plant(physics, name):
     assert d.order == dw.design["max_order"]  # the full controller, no reduction needed
 
 
-@pytest.mark.slow
-def test_pid_references_are_current(physics):
-    # about 20 s per stage: the PID sweep of the gallery, 120 crossovers judged each
-    for name, bw in PID_BANDWIDTH_HZ.items():
-        ref = physics.pid_reference(physics.stages()[name])
-        assert ref["s_bandwidth_hz"] == pytest.approx(bw, rel=2e-3), name
+@pytest.mark.parametrize("name", STAGES)
+def test_pid_references_are_current(physics, name):
+    # a few seconds per stage: the PID sweep of the gallery, 120 crossovers judged each; in the
+    # stage's work unit, so that the four sweeps run on both workers
+    ref = physics.pid_reference(physics.stages()[name])
+    assert ref["s_bandwidth_hz"] == pytest.approx(PID_BANDWIDTH_HZ[name], rel=2e-3)
 
 
 def test_first_mode_limits_only_when_non_collocated(physics):

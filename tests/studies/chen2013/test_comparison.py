@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from muarc.studies.chen2013 import paper
-from muarc.studies.chen2013.design import QUICK_SETTINGS, analyse_controller, design_mu_controller
+from muarc.studies.chen2013.design import analyse_controller
 from muarc.studies.chen2013.fixed_order import design_fixed_order
 from muarc.studies.chen2013.generalized_plant import paper_generalized_plant
 from muarc.studies.chen2013.real_uncertainty import (
@@ -15,6 +15,7 @@ from muarc.studies.chen2013.real_uncertainty import (
     uncertain_stage,
 )
 from muarc.uncertain import usubs
+from tests.studies.chen2013.conftest import QUICK_DESIGN
 
 W = np.array([1.0, 30.0, 285.5, 467.5, 2000.0])  # rad/s: rigid body, both sides of the mode
 
@@ -62,8 +63,9 @@ def test_real_model_with_vanishing_ranges_gives_the_complex_rs_margin():
 
 
 @pytest.mark.slow
-def test_fixed_order_design_meets_the_rs_target_without_reduction():
-    base = design_mu_controller(**QUICK_SETTINGS)
+@QUICK_DESIGN
+def test_fixed_order_design_meets_the_rs_target_without_reduction(quick_design):
+    base = quick_design
     d = design_fixed_order(base)
     assert d.order == 9 and d.status == "ok" and d.meets_target
     assert d.rs_margin >= 1.13

@@ -9,13 +9,13 @@ import pytest
 from muarc.errors import MuarcError
 from muarc.studies.chen2013 import paper
 from muarc.studies.chen2013.design import (
-    QUICK_SETTINGS,
     MuDesignInputError,
     analyse_controller,
     design_mu_controller,
     negative_feedback_stable,
 )
 from muarc.studies.chen2013.twin import default_twin
+from tests.studies.chen2013.conftest import QUICK_DESIGN
 
 
 @pytest.fixture(scope="module")
@@ -62,8 +62,9 @@ def test_deterministic(design):
     np.testing.assert_allclose(d2.K_um.A, design.K_um.A, rtol=1e-12, atol=1e-12)
 
 
-def test_quick_settings_meet_target():
-    d = design_mu_controller(**QUICK_SETTINGS)
+@QUICK_DESIGN
+def test_quick_settings_meet_target(quick_design):
+    d = quick_design
     assert d.order <= 9 and d.rs_margin >= 1.13 and d.stable_on_twin
     assert d.omega.size == 61
 
