@@ -38,8 +38,24 @@ def _plt():
     return plt
 
 
+def _thin_log_minor_ticks(fig) -> None:
+    """Minor ticks of every log axis at 2 and 5 times each decade.
+
+    The default set (2…9 in every decade) makes the layout engine measure eight tick
+    objects per decade and axis, about half of a frequency-response figure's drawing
+    time, for grid lines that add little to reading it.
+    """
+    from matplotlib.ticker import LogLocator
+
+    for ax in fig.axes:
+        for axis, scale in ((ax.xaxis, ax.get_xscale()), (ax.yaxis, ax.get_yscale())):
+            if scale == "log":
+                axis.set_minor_locator(LogLocator(base=10.0, subs=(2.0, 5.0)))
+
+
 def _save(fig, path: Path) -> Path:
     path = Path(path)
+    _thin_log_minor_ticks(fig)
     fig.savefig(path, dpi=110)
     _plt().close(fig)
     return path
