@@ -171,8 +171,6 @@ def identify_from_data(
     say = progress or (lambda _m: None)
     t0 = time.perf_counter()
     notes: list[str] = []
-    if structure not in STRUCTURES:
-        raise FitError(f"structure must be one of {STRUCTURES}, got {structure!r}")
     # the one input boundary: the options here, the data in as_frf_data; every step below
     # calls the kernels of the ident functions, which trust what was checked
     orders, k_sigma, weight_orders = _check_options(
@@ -198,22 +196,18 @@ def identify_from_data(
         notes=notes,
         say=say,
     )
-    t = time.perf_counter()
-    fitted = _fit(req)
-    timings = {"fit": time.perf_counter() - t}
+    timings: dict[str, float] = {}
+    fitted = _timed(timings, "fit", _fit, req)
     ident = _identification(data, high_orders, fitted)
     m = (data.omega >= fitted.band[0]) & (data.omega <= fitted.band[1])
     quality, berr = _judge(ident, m, fitted.band_errors, notes)
     wfit = None
     if weight:
-        t = time.perf_counter()
-        wfit = _weight(ident, m, k_sigma, spread, weight_orders, say)
-        timings["weight"] = time.perf_counter() - t
+        wfit = _timed(timings, "weight", _weight, ident, m, k_sigma, spread, weight_orders, say)
     rigid, beta_used, beta_est = None, None, False
     if record is not None:
-        t = time.perf_counter()
-        rigid, beta_used, beta_est = _time_domain(record, ident, beta, say)
-        timings["time_domain"] = time.perf_counter() - t
+        td = _timed(timings, "time_domain", _time_domain, record, ident, beta, say)
+        rigid, beta_used, beta_est = td
     timings["total"] = time.perf_counter() - t0
     return replace(
         ident,
@@ -229,9 +223,19 @@ def identify_from_data(
     )
 
 
+def _timed(timings: dict[str, float], key: str, step: Callable, *args):
+    """``step(*args)``, its wall time recorded in ``timings[key]`` (s)."""
+    t = time.perf_counter()
+    out = step(*args)
+    timings[key] = time.perf_counter() - t
+    return out
+
+
 def _check_options(structure, orders, weight, k_sigma, max_order):
     """The options that the fit and the weight use, checked before any work:
     ``(orders as ints or None, k_sigma, the weight orders to try or None)``."""
+    if structure not in STRUCTURES:
+        raise FitError(f"structure must be one of {STRUCTURES}, got {structure!r}")
     if structure == "rational" and orders is not None:
         nz, npl = (int(o) for o in orders)
         orders = _check_orders(nz, npl)
