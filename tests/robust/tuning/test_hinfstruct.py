@@ -368,12 +368,12 @@ def test_param_maps_stay_inside_bounds():
 
 
 # --------------------------------------------------------------------------
-# published COMPleib values (slow: two starts each; AC15 ~3 s, HE4 (24 gains, ~3000
-# BFGS iterations per start) ~23 s of CPU)
+# published COMPleib values (slow: AC15 two starts, ~3 s, its zero-gain start stops at
+# 16.6; HE4 (24 gains, ~3000 BFGS iterations) one start, ~7 s of CPU)
 # --------------------------------------------------------------------------
 @pytest.mark.slow
-@pytest.mark.parametrize(("name", "bound"), [("AC15", 15.30), ("HE4", 22.85)])
-def test_compleib_static_published(name, bound):
+@pytest.mark.parametrize(("name", "bound", "starts"), [("AC15", 15.30, 2), ("HE4", 22.85, 1)])
+def test_compleib_static_published(name, bound, starts):
     # what no fast test checks: on real plants the optimiser reaches the published HIFOO
     # static output-feedback values (Burke et al. 2006: AC15 15.2919, HE4 22.8382, printed
     # to 4 decimals; the bounds are the acceptance levels), loops stable, norms verified
@@ -382,7 +382,7 @@ def test_compleib_static_published(name, bound):
     )
 
     p = hinf_problems.load_problems([name])[0]
-    res = hinfstruct(p.sys, p.nmeas, p.ncont, order=0, rng=np.random.default_rng(0), starts=2)
+    res = hinfstruct(p.sys, p.nmeas, p.ncont, order=0, rng=np.random.default_rng(0), starts=starts)
     assert res.max_real_pole < 0
     assert res.gamma <= bound
     assert float(ct.linfnorm(lft(p.sys, res.K, p.nmeas, p.ncont))[0]) == pytest.approx(
