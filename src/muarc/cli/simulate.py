@@ -12,6 +12,14 @@ from muarc.cli._motion import _default_motion, _lowest_resonance_hz, motion_spec
 from muarc.errors import MuarcFileNotFoundError
 
 
+def _save_signals(folder: Path, res, *extra: str) -> None:
+    """The run's signals in ``folder/signals.npz`` (``extra`` fields after the error)."""
+    import numpy as np
+
+    names = ("t", "y", "y_meas", "yd", "vd", "ad", "e", *extra, "u")
+    np.savez(folder / "signals.npz", **{k: getattr(res, k) for k in names})
+
+
 def _twin(params: str | None):
     """The study's twin (application layer), with TwinParameters overrides from a TOML file."""
     import tomllib
@@ -178,7 +186,6 @@ def _twin_run(c, args, traj, twin, rng, y0, say):
 
 def _write_twin_outputs(args, plan, res, m, chk, fw: float, Ts: float) -> None:
     """metrics.json, signals.npz and tracking.png of a run on the twin."""
-    import numpy as np
 
     from muarc.outputs import output_folder
     from muarc.report.timefigures import plot_tracking
@@ -200,17 +207,7 @@ def _write_twin_outputs(args, plan, res, m, chk, fw: float, Ts: float) -> None:
             )
             + "\n"
         )
-        np.savez(
-            Path(tmp) / "signals.npz",
-            t=res.t,
-            y=res.y,
-            y_meas=res.y_meas,
-            yd=res.yd,
-            vd=res.vd,
-            ad=res.ad,
-            e=res.e,
-            u=res.u,
-        )
+        _save_signals(Path(tmp), res)
         plot_tracking(
             Path(tmp) / "tracking.png",
             res.t,
@@ -304,7 +301,6 @@ def _describe(lf, f_low, P, delay_s) -> str:
 
 def _write_model_outputs(args, plan, res, info: dict, zoom: tuple[float, float]) -> None:
     """metrics.json, signals.npz, tracking.png (error, zoom on the first move), signals.png."""
-    import numpy as np
 
     from muarc.outputs import output_folder
     from muarc.report.timefigures import plot_signals, plot_tracking
@@ -313,18 +309,7 @@ def _write_model_outputs(args, plan, res, info: dict, zoom: tuple[float, float])
     with output_folder(args.out, force=args.force, kind="simulate", plan=plan) as out:
         tmp = Path(out.path)
         (tmp / "metrics.json").write_text(json.dumps(info, indent=1, default=float) + "\n")
-        np.savez(
-            tmp / "signals.npz",
-            t=res.t,
-            y=res.y,
-            y_meas=res.y_meas,
-            yd=res.yd,
-            vd=res.vd,
-            ad=res.ad,
-            e=res.e,
-            e_true=res.e_true,
-            u=res.u,
-        )
+        _save_signals(tmp, res, "e_true")
         plot_tracking(
             tmp / "tracking.png", res.t, res.yd, {"tracking error": res.e}, title=title, zoom=zoom
         )
