@@ -36,8 +36,8 @@ import numpy as np
 
 from muarc.robust.blocks import BlockStructure
 from muarc.robust.dk.dgk_scaling import dg_analysis
-from muarc.robust.dk.musyn import closed_loop_response, freqresp_arrays
 from muarc.robust.dk.musyn import musyn as musyn_complex
+from muarc.robust.freqresp import closed_loop_response, freqresp_arrays
 from muarc.uncertain import lftdata, musyn, ureal, uss
 
 

@@ -36,8 +36,9 @@ import time
 import control as ct
 import numpy as np
 
-from muarc.robust.dk.musyn import closed_loop_response, freqresp_arrays, musyn
+from muarc.robust.dk.musyn import musyn
 from muarc.robust.dk.rs_target import musyn_rs_target
+from muarc.robust.freqresp import closed_loop_response, freqresp_arrays
 from muarc.robust.mu.mussv import mussv
 
 

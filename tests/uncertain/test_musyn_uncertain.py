@@ -19,8 +19,8 @@ from muarc.robust.dk.dgk_scaling import (
     fit_odd,
 )
 from muarc.robust.dk.driver import MusynInputError
-from muarc.robust.dk.musyn import closed_loop_response, freqresp_arrays
 from muarc.robust.errors import PartitionError, RobustInputError, RobustTypeError
+from muarc.robust.freqresp import closed_loop_response, freqresp_arrays
 from muarc.robust.genplant import ss_arrays
 from muarc.uncertain import MusynUncertainError, lftdata, musyn, ureal, uss
 from muarc.uncertain.errors import UncertainTypeError

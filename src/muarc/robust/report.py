@@ -24,8 +24,8 @@ import numpy as np
 
 from muarc.robust.blocks import BlockStructure, BlockStructureError
 from muarc.robust.closed_loop import lft
-from muarc.robust.dk.musyn import closed_loop_response, default_omega, freqresp_arrays
 from muarc.robust.errors import RobustTypeError
+from muarc.robust.freqresp import closed_loop_response, default_omega, freqresp_arrays
 from muarc.robust.genplant import GeneralizedPlant, ss_arrays
 from muarc.robust.mu.mussv import mussv
 from muarc.robust.plant_check import (

@@ -258,7 +258,7 @@ def test_distillation_optimal_d_scale_gives_published_mu():
     # the optimal D-scale of Lundstrom, D(s) = 2 (0.001 s + 1)(s + 0.25)(s + 0.054) /
     # (((s + 0.67)^2 + 0.56^2)(s + 0.013)) on both uncertainty channels, and one
     # H-inf K-step give mu = 0.9740 (printed) on the 61-point grid
-    from muarc.robust.dk.musyn import closed_loop_response, freqresp_arrays
+    from muarc.robust.freqresp import closed_loop_response, freqresp_arrays
     from muarc.robust.hinf.hinfsyn import hinfsyn
     from muarc.robust.mu.mussv import mussv
 
@@ -347,7 +347,7 @@ def test_distillation_full_block_defaults():
     # D barely moves: 1.0096 after 10 iterations, mu < 1 only at iteration 31); the
     # over-relaxed D candidate of the D-step reaches mu < 1 with the defaults.  The mu of
     # the returned loop is re-checked by mussv on a fine grid well beyond the D-K grid.
-    from muarc.robust.dk.musyn import closed_loop_response, freqresp_arrays
+    from muarc.robust.freqresp import closed_loop_response, freqresp_arrays
     from muarc.robust.mu.mussv import mussv
 
     P = distillation_plant()

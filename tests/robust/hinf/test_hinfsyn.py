@@ -282,7 +282,8 @@ def _dk_scaled_paper_plant():
     "P12 must have no imaginary-axis zeros ... at w = 0" (fast D zero ~6.6e5 rad/s).
     """
     from muarc.robust.blocks import BlockStructure
-    from muarc.robust.dk.musyn import musyn, scale_plant
+    from muarc.robust.dk.musyn import musyn
+    from muarc.robust.dk.steps import scale_plant
 
     gp = paper_generalized_plant(perf_scale=1e-4)
     res = musyn(gp, omega=np.geomspace(0.1, 1e5, 121), max_iter=2, d_order=2)

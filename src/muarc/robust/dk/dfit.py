@@ -563,7 +563,7 @@ def fit_d_scales_auto(
     >>> from muarc.robust.blocks import BlockStructure
     >>> from muarc.robust.dk.dfit import fit_d_scales_auto
     >>> from muarc.robust.mu.upper import complex_upper_bound
-    >>> from muarc.robust.dk.musyn import freqresp_arrays
+    >>> from muarc.robust.freqresp import freqresp_arrays
     >>> w = np.logspace(-1, 1, 20)
     >>> a, b, c = -np.eye(1), np.array([[1.0, 0.0]]), np.array([[1.0], [0.0]])
     >>> M = freqresp_arrays(a, b, c, np.array([[0, 2.0], [0.5, 0]]), w)

@@ -329,7 +329,7 @@ def fit_dg(
     >>> import numpy as np
     >>> from muarc.robust.blocks import BlockStructure
     >>> from muarc.robust.dk.dgk_scaling import dg_analysis, fit_dg
-    >>> from muarc.robust.dk.musyn import freqresp_arrays
+    >>> from muarc.robust.freqresp import freqresp_arrays
     >>> w = np.logspace(-1, 1, 20)
     >>> a, b, c = -np.eye(1), np.array([[1.0, 0.0]]), np.array([[1.0], [0.0]])
     >>> M = freqresp_arrays(a, b, c, np.array([[0, 2.0], [0.5, 0]]), w)

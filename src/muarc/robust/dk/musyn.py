@@ -52,20 +52,16 @@ from muarc.robust.dk.driver import (
     check_int,
     dk_iterate,
 )
-from muarc.robust.dk.steps import ComplexDStep, scale_plant
+from muarc.robust.dk.steps import ComplexDStep
 from muarc.robust.errors import RobustTypeError
-from muarc.robust.freqresp import closed_loop_response, default_omega, freqresp_arrays
+from muarc.robust.freqresp import default_omega
 from muarc.robust.plant_check import as_frequency_grid, as_generalized_plant
 
 __all__ = [
     "MusynInputError",
     "MusynIteration",
     "MusynResult",
-    "closed_loop_response",
-    "default_omega",
-    "freqresp_arrays",
     "musyn",
-    "scale_plant",
 ]
 
 

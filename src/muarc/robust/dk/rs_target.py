@@ -20,13 +20,9 @@ import control as ct
 import numpy as np
 
 from muarc.robust.blocks import BlockStructure
-from muarc.robust.dk.musyn import (
-    MusynResult,
-    _as_plant,
-    default_omega,
-    musyn,
-)
+from muarc.robust.dk.musyn import MusynResult, _as_plant, musyn
 from muarc.robust.errors import RobustError
+from muarc.robust.freqresp import default_omega
 from muarc.robust.genplant import GeneralizedPlant, ss_arrays
 from muarc.robust.plant_check import as_frequency_grid
 from muarc.robust.report import robust_report
