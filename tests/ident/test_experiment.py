@@ -8,8 +8,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from muarc.ident import LengthMismatchError, pd_controller, simulate_closed_loop
-from muarc.ident.experiment import smooth_back_and_forth
 from muarc.sim import plant_discretization
+from muarc.sim.trajectory import smooth_back_and_forth
 
 
 def _small_signal_twin(twin):

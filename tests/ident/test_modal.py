@@ -12,10 +12,10 @@ from muarc.ident.modal import (
     _Layout,
     fit_modal,
     line_weights,
-    pade_order,
 )
 from muarc.ident.resonances import detect_resonances
 from muarc.ident.select import heldout_error, heldout_mask, noise_floor, select_structure
+from muarc.robust.delay import pade_order
 from tests.stage_gallery import KINDS, NOISE, measured
 
 TWO_PI = 2.0 * np.pi

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from muarc.ident import FitError, NonFiniteDataError, fit_rigid_body, pd_controller
-from muarc.ident.experiment import simulate_closed_loop, smooth_back_and_forth
+from muarc.ident.experiment import simulate_closed_loop
+from muarc.sim.trajectory import smooth_back_and_forth
 from muarc.studies.chen2013 import paper
 
 FS = 5000.0

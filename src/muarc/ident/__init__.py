@@ -22,12 +22,7 @@ from muarc.ident.errors import (
     NonFiniteDataError,
     PeriodMismatchError,
 )
-from muarc.ident.experiment import (
-    ClosedLoopRecord,
-    pd_controller,
-    simulate_closed_loop,
-    smooth_back_and_forth,
-)
+from muarc.ident.experiment import ClosedLoopRecord, pd_controller, simulate_closed_loop
 from muarc.ident.frf import Distortion, FRFEstimate, estimate_frf, measure_frf, zoh_factor
 from muarc.ident.from_data import (
     DataIdentification,
@@ -35,7 +30,7 @@ from muarc.ident.from_data import (
     frf_from_record,
     identify_from_data,
 )
-from muarc.ident.modal import ModalMode, ModalModel, ModalStructure, fit_modal, pade_order
+from muarc.ident.modal import ModalMode, ModalModel, ModalStructure, fit_modal
 from muarc.ident.multisine import Multisine, crest_factor, line_design, multisine, schroeder_phases
 from muarc.ident.quality import FitQuality, check_stage_frf, fit_quality
 from muarc.ident.ratfit import (
@@ -51,6 +46,8 @@ from muarc.ident.stagefit import StageModel, fit_stage_model
 from muarc.ident.timedomain import RigidBodyEstimate, filter_lti, fit_rigid_body
 from muarc.ident.uncertainty import UncertaintyWeight, error_bound, fit_uncertainty_weight
 from muarc.ident.vectfit import VectorFit, fit_vector, select_vector_fit
+from muarc.robust.delay import pade_order
+from muarc.sim.trajectory import smooth_back_and_forth
 
 __all__ = [
     "ClosedLoopRecord",

@@ -11,7 +11,6 @@ disturbance forces are held over each of the ``n_sub`` sub-steps of a sample
 (exponential Euler): their time constant (``M / (Af beta) ~ 0.05 s``) is far
 longer than a sample, so one sub-step is accurate for the small-signal multisine
 and a few are used for the large-motion tracking run.
-:func:`smooth_back_and_forth` is :func:`muarc.sim.trajectory.smooth_back_and_forth`.
 """
 
 from __future__ import annotations
@@ -26,13 +25,11 @@ from muarc.controllers.discrete import DiscreteLTI
 from muarc.ident.errors import IdentInputError, LengthMismatchError
 from muarc.plant.stage_model import as_stage_model
 from muarc.sim.feedback_loop import run_feedback_loop
-from muarc.sim.trajectory import smooth_back_and_forth
 
 __all__ = [
     "ClosedLoopRecord",
     "pd_controller",
     "simulate_closed_loop",
-    "smooth_back_and_forth",
 ]
 
 

@@ -118,7 +118,7 @@ def identify_from_data(
     pade : int, optional
         Order of the Pade approximant of the delay in the design model ``nominal``
         (default: the smallest within 1 deg of the delay's phase over the band,
-        :func:`muarc.ident.modal.pade_order`).
+        :func:`muarc.robust.delay.pade_order`).
     high_orders : (int, int) or None
         Zeros and poles of the stage structure's high-frequency factor G3.
     band : (lo, hi), optional

@@ -41,7 +41,6 @@ import scipy.linalg
 
 from muarc.ident._lsq import _levenberg_marquardt, _normal_solve
 from muarc.ident.resonances import Resonances, detect_resonances
-from muarc.robust.delay import pade_order
 
 __all__ = [
     "ModalMode",
@@ -51,7 +50,6 @@ __all__ = [
     "line_weights",
     "log_density",
     "log_error",
-    "pade_order",
 ]
 
 _ZETA_BOUNDS = (1e-4, 0.9)

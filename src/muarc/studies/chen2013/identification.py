@@ -38,13 +38,14 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-from muarc.ident.experiment import pd_controller, simulate_closed_loop, smooth_back_and_forth
+from muarc.ident.experiment import pd_controller, simulate_closed_loop
 from muarc.ident.frf import FRFEstimate, measure_frf
 from muarc.ident.multisine import Multisine, multisine
 from muarc.ident.stagefit import StageModel, fit_stage_model
 from muarc.ident.timedomain import RigidBodyEstimate, fit_rigid_body
 from muarc.ident.uncertainty import UncertaintyWeight, error_bound, fit_uncertainty_weight
 from muarc.plant.twin import DigitalTwin
+from muarc.sim.trajectory import smooth_back_and_forth
 from muarc.studies.chen2013 import paper
 from muarc.studies.chen2013.twin import default_twin
 

@@ -22,9 +22,10 @@ import numpy as np
 
 from muarc.errors import MuarcError
 from muarc.ident import FRFEstimate, Multisine
-from muarc.ident.experiment import pd_controller, simulate_closed_loop, smooth_back_and_forth
+from muarc.ident.experiment import pd_controller, simulate_closed_loop
 from muarc.ident.frf import measure_frf
 from muarc.io import FRFData, TimeRecord, write_frf, write_time_record
+from muarc.sim.trajectory import smooth_back_and_forth
 
 __all__ = ["TwinMeasurements", "frf_export", "twin_measurements", "write_twin_measurements"]
 
