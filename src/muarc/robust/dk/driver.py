@@ -376,12 +376,9 @@ def dk_iterate(
         t2 = time.perf_counter()
         if not done or (step.fit_best and new_best):
             kept = _contenders(scored, getattr(step, "dominance", None), kept)
-            kw = {} if kept is None else {"labels": kept}
-            if getattr(step, "relaxes", False):
-                # the scaling this K was designed with and the winning candidate: the
-                # step's over-relaxed candidate
-                kw.update(used=fit, label=label)
-            fits = tuple(step.fit(an, M, **kw))
+            # the contenders, the scaling this K was designed with and the winning
+            # candidate: each step takes what its candidates need
+            fits = tuple(step.fit(an, M, labels=kept, used=fit, label=label))
         elif label != "previous":
             fits = ()
         t3 = time.perf_counter()

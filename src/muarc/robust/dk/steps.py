@@ -144,8 +144,6 @@ class ComplexDStep:
     keep_previous = True
     #: the best iterate's fit is returned as a warm start (``MusynResult.d_fit``)
     fit_best = True
-    #: ``fit`` takes the D of this loop's K-step and the winning label (``"d+"`` candidate)
-    relaxes = True
     #: first over-relaxation factor of the ``"d+"`` candidate (2: twice the D-step)
     alpha0 = 2.0
     #: μ within this fraction of its peak: the band where the D-step is over-relaxed
@@ -191,7 +189,13 @@ class ComplexDStep:
         return clamp_d_fit(f, self.omega, self.bs, M)
 
     def fit(
-        self, an: DKAnalysis, M: np.ndarray, used: DScaleFit | None = None, label: str = ""
+        self,
+        an: DKAnalysis,
+        M: np.ndarray,
+        *,
+        labels: frozenset | None = None,
+        used: DScaleFit | None = None,
+        label: str = "",
     ) -> list[tuple[str, DScaleFit]]:
         """Candidates for the next K-step.
 
@@ -199,7 +203,8 @@ class ComplexDStep:
         D-K); ``"d+"`` (when ``used``, the D this loop's K was designed with, is
         given): the over-relaxed step.  ``label`` is the candidate that won this
         iteration: the relaxation factor doubles after a ``"d+"`` win and halves
-        (down to ``alpha0``) otherwise.
+        (down to ``alpha0``) otherwise.  ``labels`` is not used: both candidates are
+        fitted every iteration.
         """
         out = [("d", self._fit(np.asarray(an.data.d_scales), an, M))]
         if used is not None:
@@ -282,10 +287,17 @@ class DGStep:
         return float(np.max(lo))
 
     def fit(
-        self, an: DKAnalysis, M: np.ndarray, labels: frozenset | None = None
+        self,
+        an: DKAnalysis,
+        M: np.ndarray,
+        *,
+        labels: frozenset | None = None,
+        used: DGFit | None = None,
+        label: str = "",
     ) -> list[tuple[str, DGFit]]:
         """Candidates ``"dg"`` (least-squares G), ``"dg*"`` (G re-optimised for the fitted D)
-        and ``"d"`` (complex-relaxation D); only those in ``labels`` if given."""
+        and ``"d"`` (complex-relaxation D); only those in ``labels`` if given (``used``
+        and ``label`` are not used: no over-relaxed candidate)."""
         dga, peak, out = an.data, an.peak, []
         weights = np.clip(an.upper / peak, 1e-3, None)
         if self.bs.has_real and self.use_g:
