@@ -24,7 +24,8 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
 import control as ct
@@ -33,7 +34,7 @@ import numpy as np
 from muarc.ident._checks import check_band, check_real
 from muarc.ident.errors import FitError
 from muarc.ident.identification import DataIdentification
-from muarc.ident.quality import _check_stage_frf, fit_quality
+from muarc.ident.quality import judge_identification
 from muarc.ident.ratfit import (
     _check_band_pair,
     _check_orders,
@@ -41,11 +42,16 @@ from muarc.ident.ratfit import (
     band_errors,
     fit_percent,
 )
-from muarc.ident.record_data import estimate_beta, estimate_frf_variance, frf_from_record
+from muarc.ident.record_data import (
+    estimate_beta,
+    estimate_frf_variance,
+    frf_from_record,
+    line_variances,
+    rigid_body_of_record,
+)
 from muarc.ident.select import select_structure
 from muarc.ident.stage_path import auto_split, stage_branch, stage_predicts_better
-from muarc.ident.timedomain import fit_rigid_body
-from muarc.ident.uncertainty import _cover_weight, _weight_orders
+from muarc.ident.uncertainty import _weight_orders, identification_weight
 from muarc.ident.vectfit import select_vector_fit
 from muarc.io.frf import FRFData, as_frf_data
 from muarc.io.records import TimeRecord
@@ -177,7 +183,7 @@ def identify_from_data(
         structure, orders, weight, k_sigma, weight_max_order
     )
     data = as_frf_data(frf)
-    variance, var_m = _variances(data, structure in MODAL_STRUCTURES, notes)
+    variance, var_m = line_variances(data, structure in MODAL_STRUCTURES, notes)
     req = _FitRequest(
         w=data.omega,
         H=data.H,
@@ -197,17 +203,19 @@ def identify_from_data(
         say=say,
     )
     timings: dict[str, float] = {}
-    fitted = _timed(timings, "fit", _fit, req)
+    with _stopwatch(timings, "fit"):
+        fitted = _fit(req)
     ident = _identification(data, high_orders, fitted)
     m = (data.omega >= fitted.band[0]) & (data.omega <= fitted.band[1])
-    quality, berr = _judge(ident, m, fitted.band_errors, notes)
+    quality, berr = judge_identification(ident, m, fitted.band_errors, notes)
     wfit = None
     if weight:
-        wfit = _timed(timings, "weight", _weight, ident, m, k_sigma, spread, weight_orders, say)
+        with _stopwatch(timings, "weight"):
+            wfit = identification_weight(ident, m, k_sigma, spread, weight_orders, say)
     rigid, beta_used, beta_est = None, None, False
     if record is not None:
-        td = _timed(timings, "time_domain", _time_domain, record, ident, beta, say)
-        rigid, beta_used, beta_est = td
+        with _stopwatch(timings, "time_domain"):
+            rigid, beta_used, beta_est = rigid_body_of_record(record, ident, beta, say)
     timings["total"] = time.perf_counter() - t0
     return replace(
         ident,
@@ -223,12 +231,12 @@ def identify_from_data(
     )
 
 
-def _timed(timings: dict[str, float], key: str, step: Callable, *args):
-    """``step(*args)``, its wall time recorded in ``timings[key]`` (s)."""
+@contextmanager
+def _stopwatch(timings: dict[str, float], key: str) -> Iterator[None]:
+    """Record the wall time of the ``with`` body in ``timings[key]`` (s)."""
     t = time.perf_counter()
-    out = step(*args)
+    yield
     timings[key] = time.perf_counter() - t
-    return out
 
 
 def _check_options(structure, orders, weight, k_sigma, max_order):
@@ -243,27 +251,6 @@ def _check_options(structure, orders, weight, k_sigma, max_order):
         return orders, k_sigma, None
     k_sigma = check_real("k_sigma", k_sigma, FitError, lo=0.0, lo_open=False)
     return orders, k_sigma, _weight_orders(max_order)
-
-
-def _variances(data: FRFData, modal: bool, notes: list[str]) -> tuple[np.ndarray, np.ndarray]:
-    """The line variances of the fit and of the modal path (estimated when not measured).
-
-    A modal structure first checks that the data can be a stage FRF at all.
-    """
-    var_est = data.variance is None
-    H = data.H
-    rough = estimate_frf_variance(H) if modal and H.size >= 3 else None
-    if modal:
-        _check_stage_frf(data.omega, H, np.ones(H.size) if rough is None else rough, data.source)
-    if not var_est:
-        variance = data.variance
-    else:  # one roughness estimate serves the modal check and the fit
-        variance = rough if rough is not None else estimate_frf_variance(H)
-    # the modal path weighs lines by their relative noise: the robust estimate
-    var_m = estimate_frf_variance(H, robust=True) if var_est and modal else variance
-    if var_est:
-        notes.append("no variances given: estimated from the line-to-line roughness")
-    return variance, var_m
 
 
 def _identification(data: FRFData, high_orders, fitted: _Fitted) -> DataIdentification:
@@ -389,15 +376,6 @@ def _fit(req: _FitRequest) -> _Fitted:
     return _Fitted(structure, variance, band, split, nominal, full, fitp, berr, parts)
 
 
-def _weight(ident, m, k_sigma, spread, orders, say):
-    """The uncertainty weight covering the data (and the ``spread`` FRFs) on the lines ``m``."""
-    w, H, variance = ident.frf.omega[m], ident.frf.H[m], ident.frf.variance[m]
-    nom = ident.nominal_response(w)
-    wfit = _cover_weight(w, H, variance, nom, k_sigma, spread, orders, say)
-    say(f"uncertainty weight: order {wfit.order}, margin {wfit.margin_db:.2f} dB")
-    return wfit
-
-
 def _choose_modal(req: _FitRequest):
     """The modal structure chosen on held-out lines; with ``auto``, the paper's stage
     structure instead when it predicts them better.  Returns (structure, band, choice)."""
@@ -458,75 +436,7 @@ def _rational_branch(w, H, variance, band, orders, integrators, say):
     return _ss(rational.tf), rational.fit_percent, berr, {"rational": rational}
 
 
-def _judge(ident, m, berr, notes):
-    """Per-band quality of the full model on the band lines ``m``; a modal fit that is
-    unusable is refused.  Returns the quality and the band errors to report."""
-    w, H, var = ident.frf.omega[m], ident.frf.H[m], ident.frf.variance[m]
-    quality = fit_quality(w, H, ident.response(w), np.sqrt(var) / np.abs(H))
-    if ident.structure == "modal":
-        berr = {
-            (b.lo_hz * 2 * np.pi, b.hi_hz * 2 * np.pi): (b.max_db, b.max_deg)
-            for b in quality.bands
-        }
-        if quality.unusable:
-            raise FitError(_unusable_message(quality, ident.choice))
-    if quality.poor:
-        notes.append(
-            "poor fit in "
-            + ", ".join(
-                f"{b.lo_hz:.4g}-{b.hi_hz:.4g} Hz ({b.rms_db:.2f} dB, {b.rms_deg:.1f} deg RMS)"
-                for b in quality.bands
-                if b.poor
-            )
-        )
-    return quality, berr
-
-
 def _band_or_all(band, w) -> tuple[float, float]:
     band = (float(w[0]), float(w[-1])) if band is None else (float(band[0]), float(band[1]))
     check_band(band, w)
     return band
-
-
-def _unusable_message(q, choice) -> str:
-    judged = [b for b in q.bands if not b.noisy] or list(q.bands)
-    off = [b for b in judged if np.hypot(b.rms_db / 8.686, np.radians(b.rms_deg)) > 0.35]
-    worst = max(judged, key=lambda b: np.hypot(b.rms_db / 8.686, np.radians(b.rms_deg)))
-    what = f"the best structure ('{choice.chosen.label}')" if choice else "the model"
-    return (
-        f"{what} misses the data by more than 3 dB / 20 deg RMS in {len(off)} of "
-        f"{len(judged)} bands (worst {worst.lo_hz:.4g}-{worst.hi_hz:.4g} Hz: "
-        f"{worst.rms_db:.1f} dB, {worst.rms_deg:.0f} deg; data noise {100 * q.noise:.1f} %): "
-        "no stage model describes this FRF; check the data or use --structure rational"
-    )
-
-
-def _time_domain(record, ident, beta, say):
-    """Eq. 1 least squares on the record, the fitted force-path dynamics removed from u."""
-    rigid, beta_used, beta_est = _rigid_fit(record, ident, beta)
-    say(
-        f"time-domain LS: M={rigid.M:.4g} B={rigid.B:.4g} Af={rigid.Af:.4g} "
-        f"Fdis={rigid.Fdis:.4g} (beta {beta_used:.4g} s/m)"
-    )
-    return rigid, beta_used, beta_est
-
-
-def _rigid_fit(record, ident, beta):
-    """The eq. 1 fit: ``(rigid, beta used, beta estimated?)``."""
-    dyn = None
-    stage, mod = ident.stage, ident.modal
-    if stage is not None:
-        dyn = stage.G3
-        if np.isfinite(stage.lag_pole):
-            dyn = ct.tf([stage.lag_pole], [1.0, stage.lag_pole]) * dyn
-    elif mod is not None and np.isfinite(mod.lag_pole):
-        dyn = ct.tf([mod.lag_pole], [1.0, mod.lag_pole])
-    if beta is None:
-        beta_used, rigid = estimate_beta(record, input_dynamics=dyn)
-        return rigid, beta_used, True
-    beta_used = float(beta)
-    return (
-        fit_rigid_body(record.u, record.y, record.fs, beta_used, input_dynamics=dyn),
-        beta_used,
-        False,
-    )

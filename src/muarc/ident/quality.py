@@ -221,3 +221,76 @@ def fit_quality(omega: np.ndarray, H: np.ndarray, G: np.ndarray, sigma: np.ndarr
     off = [b for b in judged if np.hypot(b.rms_db / _DB, np.radians(b.rms_deg)) > _UNUSABLE]
     unusable = rms > max(_UNUSABLE, 3.0 * noise) and 2 * len(off) >= max(len(judged), 1)
     return FitQuality(tuple(bands), noise, rms, any(b.poor for b in bands), unusable)
+
+
+def judge_identification(
+    ident, lines: np.ndarray, band_errors: dict, notes: list[str]
+) -> tuple[FitQuality, dict]:
+    """Per-band quality of an identification's full model on the band ``lines``.
+
+    A modal fit that is unusable is refused; a poor fit adds a line to ``notes``.
+
+    Parameters
+    ----------
+    ident : DataIdentification
+        The fitted identification (its ``frf`` holds the fit's variances).
+    lines : ndarray of bool
+        The lines of the fitted band.
+    band_errors : dict
+        The fit's own band errors, kept for non-modal structures.
+    notes : list of str
+        The identification's notes, appended to.
+
+    Returns
+    -------
+    quality, band_errors : FitQuality, dict
+        ``band_errors`` maps ``(lo, hi)`` (rad/s) to ``(max dB, max deg)``.
+
+    Raises
+    ------
+    FitError
+        A modal structure that misses the data by more than 3 dB / 20 deg RMS in a band.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> w = np.geomspace(10.0, 1000.0, 200)
+    >>> H = 1 / (1j * w) ** 2
+    >>> frf = SimpleNamespace(omega=w, H=H, variance=(0.01 * np.abs(H)) ** 2)
+    >>> ident = SimpleNamespace(frf=frf, response=lambda s: 1 / (1j * s) ** 2, structure="stage")
+    >>> q, _ = judge_identification(ident, np.ones(w.size, bool), {}, [])
+    >>> q.poor
+    False
+    """
+    w, H, var = ident.frf.omega[lines], ident.frf.H[lines], ident.frf.variance[lines]
+    quality = fit_quality(w, H, ident.response(w), np.sqrt(var) / np.abs(H))
+    if ident.structure == "modal":
+        band_errors = {
+            (b.lo_hz * 2 * np.pi, b.hi_hz * 2 * np.pi): (b.max_db, b.max_deg)
+            for b in quality.bands
+        }
+        if quality.unusable:
+            raise FitError(_unusable_message(quality, ident.choice))
+    if quality.poor:
+        notes.append(
+            "poor fit in "
+            + ", ".join(
+                f"{b.lo_hz:.4g}-{b.hi_hz:.4g} Hz ({b.rms_db:.2f} dB, {b.rms_deg:.1f} deg RMS)"
+                for b in quality.bands
+                if b.poor
+            )
+        )
+    return quality, band_errors
+
+
+def _unusable_message(q: FitQuality, choice) -> str:
+    judged = [b for b in q.bands if not b.noisy] or list(q.bands)
+    off = [b for b in judged if np.hypot(b.rms_db / 8.686, np.radians(b.rms_deg)) > 0.35]
+    worst = max(judged, key=lambda b: np.hypot(b.rms_db / 8.686, np.radians(b.rms_deg)))
+    what = f"the best structure ('{choice.chosen.label}')" if choice else "the model"
+    return (
+        f"{what} misses the data by more than 3 dB / 20 deg RMS in {len(off)} of "
+        f"{len(judged)} bands (worst {worst.lo_hz:.4g}-{worst.hi_hz:.4g} Hz: "
+        f"{worst.rms_db:.1f} dB, {worst.rms_deg:.0f} deg; data noise {100 * q.noise:.1f} %): "
+        "no stage model describes this FRF; check the data or use --structure rational"
+    )

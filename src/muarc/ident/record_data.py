@@ -8,6 +8,8 @@ friction from a tracking record (all three re-exported by :mod:`muarc.ident.from
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import control as ct
 import numpy as np
 from scipy.ndimage import median_filter
@@ -16,6 +18,7 @@ from scipy.optimize import minimize_scalar
 from muarc.ident.errors import FitError, PeriodMismatchError
 from muarc.ident.frf import estimate_frf
 from muarc.ident.multisine import Multisine, crest_factor
+from muarc.ident.quality import _check_stage_frf
 from muarc.ident.timedomain import RigidBodyEstimate, fit_rigid_body
 from muarc.io.frf import FRFData
 from muarc.io.records import TimeRecord
@@ -200,3 +203,103 @@ def estimate_beta(
     return beta, fit_rigid_body(
         record.u, record.y, record.fs, beta, input_dynamics=input_dynamics, **kwargs
     )
+
+
+def line_variances(data: FRFData, modal: bool, notes: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """The line variances of the fit and of the modal path (estimated when not measured).
+
+    A modal structure first checks that the data can be a stage FRF at all; ``notes``
+    gets a line when the variances are estimates.
+
+    Parameters
+    ----------
+    data : FRFData
+        The checked FRF.
+    modal : bool
+        Whether the fit is one of the modal structures.
+    notes : list of str
+        The identification's notes, appended to.
+
+    Returns
+    -------
+    variance, var_m : ndarray
+        Per-line variance of ``H`` for the fit and for the modal path.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> w = np.geomspace(1.0, 100.0, 50)
+    >>> notes = []
+    >>> v, vm = line_variances(FRFData(w, 1 / (1j * w) ** 2), False, notes)
+    >>> v.shape, notes
+    ((50,), ['no variances given: estimated from the line-to-line roughness'])
+    """
+    var_est = data.variance is None
+    H = data.H
+    rough = estimate_frf_variance(H) if modal and H.size >= 3 else None
+    plain = estimate_frf_variance(H) if var_est and rough is None else rough
+    # the modal path weighs lines by their relative noise: the robust estimate
+    robust = estimate_frf_variance(H, robust=True) if var_est and modal else None
+    if modal:
+        _check_stage_frf(data.omega, H, np.ones(H.size) if rough is None else rough, data.source)
+    # one roughness estimate serves the modal check and the fit
+    variance = plain if var_est else data.variance
+    var_m = robust if robust is not None else variance
+    if var_est:
+        notes.append("no variances given: estimated from the line-to-line roughness")
+    return variance, var_m
+
+
+def rigid_body_of_record(
+    record: TimeRecord, ident, beta: float | None, say: Callable[[str], None]
+) -> tuple[RigidBodyEstimate, float, bool]:
+    """Eq. 1 least squares on ``record``, the identification's force-path dynamics
+    (the stage's ``G3`` and lag pole, or the modal model's lag pole) removed from ``u``.
+
+    Parameters
+    ----------
+    record : TimeRecord
+        A tracking record.
+    ident : DataIdentification
+        The FRF identification whose force path is removed.
+    beta : float or None
+        Arctan sharpness (s/m); estimated with :func:`estimate_beta` when None.
+    say : callable
+        Progress lines.
+
+    Returns
+    -------
+    rigid, beta_used, beta_estimated : RigidBodyEstimate, float, bool
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> t = np.arange(4000) / 1000.0
+    >>> y = 0.01 * np.sin(2 * np.pi * t)
+    >>> v = np.gradient(y, t)
+    >>> u = 2.0 * np.gradient(v, t) + 5.0 * v
+    >>> flat = SimpleNamespace(stage=None, modal=None)
+    >>> rec = TimeRecord(u=u, y=y, fs=1000.0)
+    >>> rigid, b, est = rigid_body_of_record(rec, flat, 1e4, lambda line: None)
+    >>> round(rigid.M, 1), round(rigid.B, 1), b, est
+    (2.0, 5.0, 10000.0, False)
+    """
+    dyn = None
+    stage, mod = ident.stage, ident.modal
+    if stage is not None:
+        dyn = stage.G3
+        if np.isfinite(stage.lag_pole):
+            dyn = ct.tf([stage.lag_pole], [1.0, stage.lag_pole]) * dyn
+    elif mod is not None and np.isfinite(mod.lag_pole):
+        dyn = ct.tf([mod.lag_pole], [1.0, mod.lag_pole])
+    if beta is None:
+        beta_used, rigid = estimate_beta(record, input_dynamics=dyn)
+        estimated = True
+    else:
+        beta_used, estimated = float(beta), False
+        rigid = fit_rigid_body(record.u, record.y, record.fs, beta_used, input_dynamics=dyn)
+    say(
+        f"time-domain LS: M={rigid.M:.4g} B={rigid.B:.4g} Af={rigid.Af:.4g} "
+        f"Fdis={rigid.Fdis:.4g} (beta {beta_used:.4g} s/m)"
+    )
+    return rigid, beta_used, estimated

@@ -429,3 +429,45 @@ def _spread_bound(frf, w: np.ndarray, nominal: np.ndarray, k_sigma: float) -> np
     var = None if d.variance is None else np.interp(x, lw, d.variance)
     out[inside] = _error_bound(Hk, nominal[inside], "multiplicative", var, k_sigma)
     return out
+
+
+def identification_weight(
+    ident, lines: np.ndarray, k_sigma: float, spread, orders, say
+) -> UncertaintyWeight:
+    """The uncertainty weight covering an identification's data (and the ``spread`` FRFs)
+    about its nominal model on the band ``lines``.
+
+    Parameters
+    ----------
+    ident : DataIdentification
+        The fitted identification.
+    lines : ndarray of bool
+        The lines of the fitted band.
+    k_sigma : float
+        Standard deviations of the measurement noise added to the cover.
+    spread : sequence of FRF data
+        Further machines' FRFs to cover (may be empty).
+    orders : list of int
+        Weight orders to try.
+    say : callable
+        Progress lines.
+
+    Returns
+    -------
+    UncertaintyWeight
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> w = np.geomspace(10.0, 1000.0, 100)
+    >>> H = (1 + 0.05 * w / 1000.0) / (1j * w) ** 2
+    >>> frf = SimpleNamespace(omega=w, H=H, variance=np.full(w.size, 1e-16))
+    >>> ident = SimpleNamespace(frf=frf, nominal_response=lambda s: 1 / (1j * s) ** 2)
+    >>> wfit = identification_weight(ident, np.ones(w.size, bool), 2.0, (), [1], lambda m: None)
+    >>> wfit.order
+    1
+    """
+    w, H, variance = ident.frf.omega[lines], ident.frf.H[lines], ident.frf.variance[lines]
+    wfit = _cover_weight(w, H, variance, ident.nominal_response(w), k_sigma, spread, orders, say)
+    say(f"uncertainty weight: order {wfit.order}, margin {wfit.margin_db:.2f} dB")
+    return wfit

@@ -197,8 +197,8 @@ def _check_grid(src: str, w: np.ndarray, table: Table | None, label: str) -> Non
 
 
 def _frf_from_table(t: Table) -> FRFData:
+    """The FRF held by a table whose columns were checked to be real (``h`` may be complex)."""
     src = t.source
-    check_real(t, complex_ok=("h",))
     names = set(t.columns)
     for c in names:
         if c in _NO_UNIT:
@@ -303,7 +303,9 @@ def read_frf(path: str | os.PathLike) -> FRFData:
     >>> back.omega.tolist(), back.H.tolist()
     ([1.0, 2.0], [1j, (0.5+0j)])
     """
-    return _frf_from_table(read_table(path))
+    t = read_table(path)
+    check_real(t, complex_ok=("h",))
+    return _frf_from_table(t)
 
 
 def as_frf_data(data: object) -> FRFData:
@@ -319,10 +321,10 @@ def as_frf_data(data: object) -> FRFData:
     """
     if isinstance(data, FRFData):
         return data
-    if isinstance(data, str | os.PathLike):
-        return read_frf(data)
     if isinstance(data, ct.FrequencyResponseData):
         return FRFData.from_frd(data)
+    if isinstance(data, str | os.PathLike):
+        return read_frf(data)
     if hasattr(data, "omega") and hasattr(data, "H"):
         return FRFData(
             np.asarray(data.omega, float),

@@ -276,7 +276,10 @@ def read_measurement(path: str | os.PathLike) -> FRFData | TimeRecord:
     [1j, (0.5+0j)]
     """
     t = read_table(path)
-    return _record_from_table(t) if "u" in t.columns else _frf_from_table(t)
+    if "u" in t.columns:
+        return _record_from_table(t)
+    check_real(t, complex_ok=("h",))
+    return _frf_from_table(t)
 
 
 def write_time_record(path: str | os.PathLike, rec: TimeRecord, *, force: bool = False) -> Path:
