@@ -4,6 +4,14 @@ import os
 
 import pytest
 from hypothesis import settings
+from threadpoolctl import threadpool_limits
+
+# One BLAS thread per test process: the suite runs one xdist worker per core, so a
+# second OpenBLAS thread only spins on the other worker's core (the small matrix
+# problems of the suite gain nothing from it).  Children started by tests inherit the
+# variable; tests of the thread limit itself raise it again (tests/test_blas_threads.py).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+threadpool_limits(limits=1, user_api="blas")
 
 # CI runs the property tests derandomised (same examples every run), so a
 # landing never depends on luck; locally they explore new examples each time.

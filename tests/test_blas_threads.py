@@ -6,9 +6,16 @@ import threading
 
 import numpy as np
 import pytest
-from threadpoolctl import threadpool_info
+from threadpoolctl import threadpool_info, threadpool_limits
 
 from muarc.blas_threads import one_blas_thread
+
+
+@pytest.fixture(autouse=True)
+def _two_blas_threads():
+    """The suite runs with one BLAS thread (tests/conftest.py): these tests need two."""
+    with threadpool_limits(limits=2, user_api="blas"):
+        yield
 
 
 def _blas_threads() -> list[int]:
