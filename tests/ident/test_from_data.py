@@ -10,13 +10,9 @@ from hypothesis import strategies as st
 
 from muarc.errors import MuarcTypeError
 from muarc.ident import FitError
-from muarc.ident.from_data import (
-    auto_split,
-    estimate_beta,
-    estimate_frf_variance,
-    frf_from_record,
-    identify_from_data,
-)
+from muarc.ident.from_data import identify_from_data
+from muarc.ident.record_data import estimate_beta, estimate_frf_variance, frf_from_record
+from muarc.ident.stage_path import auto_split
 from muarc.ident.stagefit import fit_stage_model
 from muarc.io import FRFData, TimeRecord
 from muarc.studies.chen2013 import paper

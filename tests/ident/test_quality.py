@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from muarc.ident.errors import FitError, LengthMismatchError, NonFiniteDataError
-from muarc.ident.from_data import estimate_frf_variance, identify_from_data
+from muarc.ident.from_data import identify_from_data
 from muarc.ident.quality import check_stage_frf, fit_quality
+from muarc.ident.record_data import estimate_frf_variance
 from muarc.io import FRFData
 from tests.stage_gallery import measured
 

@@ -10,11 +10,12 @@ from muarc.cli._common import Say, add_output_flags, float_pair, int_pair, posit
 
 def _read_data(path: str, args, say):
     """FRF from an FRF file, or from a multisine time record (a file with a 'u' column)."""
-    from muarc.ident.from_data import frf_from_record
     from muarc.io import TimeRecord, read_measurement
 
     data = read_measurement(path)
     if isinstance(data, TimeRecord):
+        from muarc.ident.record_data import frf_from_record
+
         frf, note = frf_from_record(
             data, period=args.period, n_transient_periods=args.transient_periods
         )
@@ -92,7 +93,6 @@ def _read_spread(paths: list[str], say) -> list:
 
 
 def run(args: argparse.Namespace) -> int:
-    from muarc.ident.from_data import identify_from_data
     from muarc.io import read_time_record, save_model
     from muarc.outputs import check_output_dir, check_output_file, output_folder
 
@@ -112,6 +112,10 @@ def run(args: argparse.Namespace) -> int:
         rec = read_time_record(args.record)
         say(f"read {args.record}: {rec.n_samples} samples at {rec.fs:g} Hz")
     high = None if args.no_high else args.high_orders
+    # the identification's numerical stack is imported once the inputs read: a bad file is
+    # reported in a fraction of a second
+    from muarc.ident.from_data import identify_from_data
+
     res = identify_from_data(
         frf,
         structure=args.structure,

@@ -24,12 +24,8 @@ from muarc.ident.errors import (
 )
 from muarc.ident.experiment import ClosedLoopRecord, pd_controller, simulate_closed_loop
 from muarc.ident.frf import Distortion, FRFEstimate, estimate_frf, measure_frf, zoh_factor
-from muarc.ident.from_data import (
-    DataIdentification,
-    estimate_frf_variance,
-    frf_from_record,
-    identify_from_data,
-)
+from muarc.ident.from_data import identify_from_data
+from muarc.ident.identification import DataIdentification
 from muarc.ident.modal import ModalMode, ModalModel, ModalStructure, fit_modal
 from muarc.ident.multisine import Multisine, crest_factor, line_design, multisine, schroeder_phases
 from muarc.ident.quality import FitQuality, check_stage_frf, fit_quality
@@ -40,6 +36,7 @@ from muarc.ident.ratfit import (
     fit_rational,
 )
 from muarc.ident.ratfit_refine import refine_product
+from muarc.ident.record_data import estimate_frf_variance, frf_from_record
 from muarc.ident.resonances import Resonances, detect_resonances
 from muarc.ident.select import StructureChoice, select_structure
 from muarc.ident.stagefit import StageModel, fit_stage_model

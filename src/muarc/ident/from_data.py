@@ -43,30 +43,18 @@ from muarc.ident.ratfit import (
     fit_percent,
 )
 from muarc.ident.record_data import (
-    estimate_beta,
-    estimate_frf_variance,
-    frf_from_record,
     line_variances,
     rigid_body_of_record,
 )
 from muarc.ident.select import select_structure
-from muarc.ident.stage_path import auto_split, stage_branch, stage_predicts_better
+from muarc.ident.stage_path import stage_branch, stage_predicts_better
 from muarc.ident.uncertainty import _weight_orders, identification_weight
 from muarc.ident.vectfit import select_vector_fit
 from muarc.io.frf import FRFData, as_frf_data
 from muarc.io.records import TimeRecord
 from muarc.robust.delay import pade_order
 
-__all__ = [
-    "MODAL_STRUCTURES",
-    "STRUCTURES",
-    "DataIdentification",
-    "auto_split",
-    "estimate_beta",
-    "estimate_frf_variance",
-    "frf_from_record",
-    "identify_from_data",
-]
+__all__ = ["MODAL_STRUCTURES", "STRUCTURES", "identify_from_data"]
 
 
 def _ss(sys: ct.LTI) -> ct.StateSpace:

@@ -236,10 +236,12 @@ def line_variances(data: FRFData, modal: bool, notes: list[str]) -> tuple[np.nda
     """
     var_est = data.variance is None
     H = data.H
+    # modal data too short for an estimate is refused by the stage check below, which
+    # names the lines a stage fit needs
     rough = estimate_frf_variance(H) if modal and H.size >= 3 else None
-    plain = estimate_frf_variance(H) if var_est and rough is None else rough
+    plain = estimate_frf_variance(H) if var_est and not modal else rough
     # the modal path weighs lines by their relative noise: the robust estimate
-    robust = estimate_frf_variance(H, robust=True) if var_est and modal else None
+    robust = estimate_frf_variance(H, robust=True) if var_est and rough is not None else None
     if modal:
         _check_stage_frf(data.omega, H, np.ones(H.size) if rough is None else rough, data.source)
     # one roughness estimate serves the modal check and the fit
