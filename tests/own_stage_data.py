@@ -19,9 +19,14 @@ def paper_plant_files(tmp_path_factory) -> Path:
     """The paper's plant P as a user's files, once per test session (read-only: write beside).
 
     ``FRF.csv``: P's exact response at 1, 5, ... 4997 Hz (header ``freq_hz,re,im``);
-    ``model.json``: ``muarc identify`` of it with the defaults; ``K.json``: ``muarc design
-    --quick --sample-rate 5000`` of that model (derived weights, no limit on u).
+    ``model.json``: ``muarc identify`` of it with the defaults; ``K03.json``: ``muarc design
+    --quick --sample-rate 5000 --u-max 0.3`` of that model (derived weights); ``K.json``: the
+    same file with no limit on u.  The limit is only recorded (``data.controller.u_max``),
+    it does not enter the design, so ``K.json`` is what the design without ``--u-max``
+    writes, up to its timings and time stamp: one design serves both.
     """
+    import json
+
     import control as ct
     import numpy as np
 
@@ -34,7 +39,10 @@ def paper_plant_files(tmp_path_factory) -> Path:
         H = np.asarray(ct.frequency_response(paper.P(), w).complex).ravel()
         write_frf(wd / "FRF.csv", FRFData(w, H))
         run_cli(["identify", str(wd / "FRF.csv"), "--out", str(wd / "model.json"), "--quiet"])
-        run_cli(["design", str(wd / "model.json"), "--out", str(wd / "K.json"), "--quick",
-                 "--quiet", "--sample-rate", "5000"])  # fmt: skip
+        run_cli(["design", str(wd / "model.json"), "--out", str(wd / "K03.json"), "--quick",
+                 "--quiet", "--sample-rate", "5000", "--u-max", "0.3"])  # fmt: skip
+        k = json.loads((wd / "K03.json").read_text())
+        k["data"]["controller"]["u_max"] = "inf"  # as the design writes it without --u-max
+        (wd / "K.json").write_text(json.dumps(k, indent=1) + "\n")
 
     return shared_folder(tmp_path_factory, "paper_plant_files", build)

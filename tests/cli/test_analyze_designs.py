@@ -171,9 +171,12 @@ def test_paper_design_keeps_its_numbers_and_reports_both_gain_margins(paper_plan
     k = json.loads((wd / "K.json").read_text())
     assert {"wunc", "wd", "wn", "wu", "we", "G_design"} <= set(k["systems"])
     assert k["data"]["design"]["design_plant"] == {"kind": "model", "full": True}
+    # the numbers only: the figures of analyze are the gantry test's and the e2e test's
     rc, out, err = _run(["analyze", str(wd / "K.json"), str(wd / "plant.json"), "--out",
-                         str(wd / "rep")], capsys)  # fmt: skip
+                         str(wd / "rep"), "--no-figures"], capsys)  # fmt: skip
     assert rc == 0, err
+    assert not list((wd / "rep").glob("*.png"))
+    assert "Figures: none (--no-figures)." in (wd / "rep" / "report.md").read_text()
     assert _printed_loop(out) == _printed_loop(printed)
     an = json.loads((wd / "rep" / "analysis.json").read_text())
     des = k["data"]["design"]
@@ -196,7 +199,7 @@ def test_file_without_recorded_weights_falls_back_to_the_paper_weights(paper_pla
         del k["data"]["design"][key]
     (wd / "old.json").write_text(json.dumps(k))
     rc, _, err = _run(["analyze", str(wd / "old.json"), str(wd / "plant.json"), "--out",
-                       str(wd / "rep_old")], capsys)  # fmt: skip
+                       str(wd / "rep_old"), "--no-figures"], capsys)  # fmt: skip
     assert rc == 0, err
     an = json.loads((wd / "rep_old" / "analysis.json").read_text())
     assert an["weights_source"] == "default weights (paper Fig. 3, eq. 19)"

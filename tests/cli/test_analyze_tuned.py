@@ -134,9 +134,8 @@ def test_loop_facts_refused(facts, design, message):
     assert message in str(info.value)
 
 
-# identify + tune + analyze + simulate + export through the CLI on a measured FRF: about
-# 40 s on a shared core; what it checks that the tests above cannot: tune's own file
-@pytest.mark.slow
+# identify + tune + analyze + simulate + export through the CLI on a measured FRF; what it
+# checks that the tests above cannot: tune's own file
 def test_tune_identify_analyze_agree_with_the_true_plant(tmp_path, capsys):
     st = _mass_stage()
     frf = physics().write_frf_csv(st, tmp_path / "frf.csv", np.random.default_rng(3), NOISE)
@@ -148,7 +147,8 @@ def test_tune_identify_analyze_agree_with_the_true_plant(tmp_path, capsys):
     assert kf.data["design"]["design_plant"]["kind"] == "frf_tuned"
     assert read_loop_facts(kf)["computation_delay_samples"] == 1
     capsys.readouterr()
-    assert main(["analyze", str(K), str(model), "--out", str(tmp_path / "an"), "--quiet"]) == 0
+    assert main(["analyze", str(K), str(model), "--out", str(tmp_path / "an"), "--quiet",
+                 "--no-figures"]) == 0  # fmt: skip
     a = json.loads((tmp_path / "an" / "analysis.json").read_text())
     true = physics().check_controller(st, kf.system("K_discrete"))
     print(f"disk margin: analyze {a['loop']['disk_margin']:.4f}, true sampled plant "

@@ -29,7 +29,7 @@ def contract(tmp_path_factory):
     """identify FRF.csv (header freq_hz,re,im) -> design (default weights) -> export.
 
     identify and design: the session's shared run (tests/own_stage_data.py), in-process, as
-    here; the process boundary is tested by tests/cli/test_own_stage_e2e.py.
+    here; the process boundary is tested by :func:`test_subprocess_error_is_one_line`.
     """
     shared = paper_plant_files(tmp_path_factory)
     wd = tmp_path_factory.mktemp("contract")

@@ -2,50 +2,45 @@
 
 The twin's measured FRF (``freq_hz,re,im``, no variances: the external contract)
 and a tracking record are written to files; then only ``muarc identify``,
-``design``, ``analyze``, ``export`` and ``simulate`` run (subprocesses of
-``python -m muarc.cli``).  The exported C is compiled with the system compiler,
-loaded with ctypes and run in closed loop with the twin; its tracking metrics
-must be within 1 % of the same run with the Python runtime of the controller
+``design``, ``analyze``, ``export`` and ``simulate`` run, from the data folder with
+the relative paths a user types.  They run in-process through :func:`muarc.cli.main`,
+the function the console script and ``python -m muarc.cli`` call, so the outputs are
+those of the command; what only a separate process shows (its exit status and one-line
+stderr, its imports, its signals) is checked by ``test_own_stage_cli.py``,
+``test_startup_imports.py`` and the signal tests.  The exported C is compiled with the
+system compiler, loaded with ctypes and run in closed loop with the twin; its tracking
+metrics must be within 1 % of the same run with the Python runtime of the controller
 file (``muarc simulate --runtime python``).
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-import muarc
+from muarc.cli import main
 from muarc.export import CompiledController, compile_shared, find_compiler
 from muarc.io import write_frf, write_time_record
 from tests.own_stage_data import frf_without_variance, twin_data
 
-pytestmark = pytest.mark.slow  # ~50 s on an idle 2-core machine: six CLI processes, two 4 s loops
+# the whole chain from measured data to a compiled controller on the twin (five verbs, with
+# the identify and analyze figures, and two 4 s loops): no faster test covers it end to end
+pytestmark = pytest.mark.slow
 
 DURATION = 4.0  # s of the paper's low-speed motion (two moves)
 
 
-def _muarc(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    env = dict(os.environ)
-    src = str(Path(muarc.__file__).resolve().parents[1])
-    env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
-    r = subprocess.run(
-        [sys.executable, "-m", "muarc.cli", *args],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=900,
-        check=False,
-    )
-    assert r.returncode == 0, f"muarc {' '.join(args)} failed:\n{r.stderr}"
-    assert "Traceback" not in r.stderr
-    return r
+def _muarc(*args: str) -> None:
+    """``muarc ARGS`` in-process (a module fixture: no capsys); exit 0, no traceback."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(list(args))
+    assert rc == 0, f"muarc {' '.join(args)} failed:\n{err.getvalue()}"
+    assert "Traceback" not in err.getvalue()
 
 
 @pytest.fixture(scope="module")
@@ -55,34 +50,16 @@ def user_run(tmp_path_factory):
     write_frf(wd / "frf.csv", frf_without_variance(d))
     write_time_record(wd / "track.npz", d.tracking)
     assert (wd / "frf.csv").read_text().splitlines()[1] == "freq_hz,re,im"
-    _muarc(
-        "identify",
-        "frf.csv",
-        "--record",
-        "track.npz",
-        "--out",
-        "model.json",
-        "--figures",
-        "fit",
-        cwd=wd,
-    )
-    # the paper's weights on the paper's stage (the defaults derive mixsyn weights instead)
-    _muarc("design", "model.json", "--out", "K.json", "--quick", "--weights", "paper",
-           "--sample-rate", "5000", cwd=wd)  # fmt: skip
-    _muarc("analyze", "K.json", "model.json", "--out", "report", cwd=wd)
-    _muarc("export", "K.json", "--c", "c_out", cwd=wd)
-    _muarc(
-        "simulate",
-        "K.json",
-        "--twin",
-        "--runtime",
-        "python",
-        "--duration",
-        str(DURATION),
-        "--out",
-        "sim_python",
-        cwd=wd,
-    )
+    with contextlib.chdir(wd):
+        _muarc("identify", "frf.csv", "--record", "track.npz", "--out", "model.json",
+               "--figures", "fit")  # fmt: skip
+        # the paper's weights on the paper's stage (the defaults derive mixsyn weights instead)
+        _muarc("design", "model.json", "--out", "K.json", "--quick", "--weights", "paper",
+               "--sample-rate", "5000")  # fmt: skip
+        _muarc("analyze", "K.json", "model.json", "--out", "report")
+        _muarc("export", "K.json", "--c", "c_out")
+        _muarc("simulate", "K.json", "--twin", "--runtime", "python", "--duration",
+               str(DURATION), "--out", "sim_python")  # fmt: skip
     return wd
 
 

@@ -87,8 +87,9 @@ def test_options(files, tmp_path, capsys):
     argv = ["simulate", str(files / "K.json"), "--model", str(files / "model.json"), "--out",
             str(out), "--quiet", "--trajectory", "travel=2e-4,dwell=0.4,cycles=1",
             "--encoder-resolution", "1e-9", "--noise-std", "2e-10",
-            "--no-computation-delay", "--no-friction"]  # fmt: skip
+            "--no-computation-delay", "--no-friction", "--no-figures"]  # fmt: skip
     assert main(argv) == 0
+    assert not list(out.glob("*.png")) and (out / "signals.npz").is_file()
     m = json.loads((out / "metrics.json").read_text())
     assert (m["motion"]["travel"], m["motion"]["dwell"], m["motion"]["cycles"]) == (
         2e-4, 0.4, 1.0)  # fmt: skip

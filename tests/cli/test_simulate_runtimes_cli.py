@@ -48,26 +48,13 @@ def files(tmp_path_factory):
 def designed(tmp_path_factory):
     """identify FRF.csv -> design --u-max 0.3 (the user's path to a limited controller).
 
-    The identification of the paper's FRF is the session's shared one; the design runs here.
+    The session's shared run of both verbs on the paper's FRF (tests/own_stage_data.py):
+    ``K03.json`` as the design wrote it, ``K.json`` the same without the limit.
     """
-    wd = tmp_path_factory.mktemp("designed")
-    # the identification: the session's shared run of muarc identify on this FRF
-    shutil.copy2(paper_plant_files(tmp_path_factory) / "model.json", wd / "model.json")
-    argv = [
-        "design",
-        str(wd / "model.json"),
-        "--out",
-        str(wd / "K03.json"),
-        "--quick",
-        "--sample-rate",
-        "5000",
-    ]
-    assert main([*argv, "--u-max", "0.3", "--quiet"]) == 0
-    k = json.loads((wd / "K03.json").read_text())
+    shared = paper_plant_files(tmp_path_factory)
+    k = json.loads((shared / "K03.json").read_text())
     assert k["data"]["controller"]["u_max"] == 0.3
-    k["data"]["controller"]["u_max"] = "inf"
-    (wd / "K.json").write_text(json.dumps(k))
-    return wd
+    return shared
 
 
 def _err(capsys) -> str:
@@ -77,7 +64,9 @@ def _err(capsys) -> str:
 
 
 def _sim(capsys, K, *extra) -> tuple[int, str, str]:
-    rc = main(["simulate", str(K), "--twin", "--duration", "1.6", "--quiet", *extra])
+    # the signals only: the figures of simulate are test_simulate_model.py's and the e2e test's
+    rc = main(["simulate", str(K), "--twin", "--duration", "1.6", "--quiet", "--no-figures",
+               *extra])  # fmt: skip
     out, err = capsys.readouterr()
     return rc, out, err
 
@@ -100,6 +89,7 @@ def test_every_runtime_applies_the_files_limit(files, tmp_path, capsys):
         rc, out, _ = _sim(capsys, files / "K.json", "--runtime", runtime, "--out", str(out_dir))
         assert rc == 0 and out.startswith("eM "), out  # no limit: the loop tracks
         assert np.max(np.abs(np.load(out_dir / "signals.npz")["u"])) > 0.3  # |u| > 0.3 needed
+        assert not list(out_dir.glob("*.png"))
     _diverges_alike(capsys, files / "K03.json")
 
 
@@ -302,6 +292,9 @@ def test_analyze_unstable_loop(files, tmp_path, capsys):
     nom = json.loads((rep / "analysis.json").read_text())["margins_nominal"]
     assert nom["applicable"] is False and nom["gain_margin"] is None
     assert nom["phase_margin_deg"] is None and nom["closed_loop_max_real_rad_s"] > 0
+    # the figures of an unstable loop are drawn too (without margin marks)
+    assert all((rep / f).stat().st_size > 10_000 for f in ("mu.png", "sensitivities.png",
+                                                            "loop.png"))  # fmt: skip
 
 
 @needs_cc

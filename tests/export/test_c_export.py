@@ -96,6 +96,8 @@ def test_complete_controller_equals_the_recorded_run(setup):
     assert _rel(u[:n], up) <= 1e-12
 
 
+# 1e5 steps of the Python runtime (seconds): a rounding difference that the 0.56 rad/s pole
+# accumulates over the whole 20 s record, which the 1e4 steps above do not reach
 @pytest.mark.slow
 def test_complete_controller_equals_the_python_runtime_over_1e5_steps(setup):
     _, loaded, _, lib, rec = setup

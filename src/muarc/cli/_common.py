@@ -11,6 +11,7 @@ from muarc.errors import MuarcError, MuarcInputError
 
 __all__ = [
     "Say",
+    "add_figures_flag",
     "add_output_flags",
     "float_pair",
     "input_limit",
@@ -41,6 +42,15 @@ def add_output_flags(p: argparse.ArgumentParser) -> None:
         "(a folder muarc did not write is never replaced)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress output on stderr")
+
+
+def add_figures_flag(p: argparse.ArgumentParser, files: str) -> None:
+    """``--no-figures``: the verb writes ``files`` into its output folder, no PNG figures."""
+    p.add_argument(
+        "--no-figures",
+        action="store_true",
+        help=f"write {files} only, no figures (quicker: for batches of runs)",
+    )
 
 
 def _pair(text: str, conv, what: str) -> tuple:

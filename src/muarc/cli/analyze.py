@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 from typing import NamedTuple
 
-from muarc.cli._common import Say, add_output_flags, positive
+from muarc.cli._common import Say, add_figures_flag, add_output_flags, positive
 
 
 def _unstable_note(m) -> str:
@@ -103,9 +103,17 @@ def _report_md(k_path: str, m_path: str, src: str, a, info: dict) -> str:
     if s["weight_bounds"]:
         lines += ["", "| bound | peak of abs(curve * weight) |", "|---|---|"]
         lines += [f"| {k} | {v['peak_ratio']:.4g} |" for k, v in s["weight_bounds"].items()]
-    figs = ("mu.png", "sensitivities.png", "loop.png")[a.report is None :]
-    lines += ["", f"Figures: {', '.join(f'`{f}`' for f in figs)}.", ""]
+    figs = _figure_names(a, info)
+    listed = ", ".join(f"`{f}`" for f in figs) if figs else "none (--no-figures)"
+    lines += ["", f"Figures: {listed}.", ""]
     return "\n".join(lines)
+
+
+def _figure_names(a, info: dict) -> tuple[str, ...]:
+    """The figures the analysis writes (none with ``--no-figures``; no mu without weights)."""
+    if not info["figures"]:
+        return ()
+    return ("mu.png", "sensitivities.png", "loop.png")[a.report is None :]
 
 
 def _mu_rows(a, info: dict) -> list[str]:
@@ -288,13 +296,14 @@ def run(args: argparse.Namespace) -> int:
         "w_plane": plants.w_plane,
         "rs_target": ws.rs_target,
         "weights_note": ws.note,
+        "figures": not args.no_figures,
     }
     # physical frequency (Hz) of the design's frequency variable (w-plane: the warped one)
     info["to_hz"] = (
         (lambda w: w_plane_hz(w, 1.0 / fs)) if plants.w_plane else (lambda w: w / (2 * math.pi))
     )
     _write_outputs(args, plan, a, src, facts, plants, info, (K, Kd, weights))
-    n_fig = 2 if a.report is None else 3
+    n_fig = len(_figure_names(a, info))
     say(f"wrote {Path(args.out) / 'analysis.json'}, report.md and {n_fig} figures")
     return _print_result(args, a, info)
 
@@ -316,7 +325,8 @@ def _write_outputs(args, plan, a, src, facts, plants, info, loop) -> None:
         }
         (tmp / "analysis.json").write_text(json.dumps(_clean(doc), indent=1) + "\n")
         (tmp / "report.md").write_text(_report_md(args.controller, args.model, src, a, info))
-        _figures(tmp, a, plants, K, Kd, weights, info)
+        if info["figures"]:
+            _figures(tmp, a, plants, K, Kd, weights, info)
 
 
 def _print_result(args, a, info) -> int:
@@ -387,5 +397,6 @@ def register(sub) -> None:
     )
     p.add_argument("--rho", type=positive, help="performance scale (default: the design's)")
     p.add_argument("--out", required=True, help="output folder")
+    add_figures_flag(p, "analysis.json and report.md")
     add_output_flags(p)
     p.set_defaults(func=run)

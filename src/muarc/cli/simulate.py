@@ -7,7 +7,7 @@ import json
 import math
 from pathlib import Path
 
-from muarc.cli._common import Say, add_output_flags, positive
+from muarc.cli._common import Say, add_figures_flag, add_output_flags, positive
 from muarc.cli._motion import _default_motion, _lowest_resonance_hz, motion_spec
 from muarc.errors import MuarcFileNotFoundError
 
@@ -185,7 +185,7 @@ def _twin_run(c, args, traj, twin, rng, y0, say):
 
 
 def _write_twin_outputs(args, plan, res, m, chk, fw: float, Ts: float) -> None:
-    """metrics.json, signals.npz and tracking.png of a run on the twin."""
+    """metrics.json, signals.npz and tracking.png (unless --no-figures) of a run on the twin."""
 
     from muarc.outputs import output_folder
     from muarc.report.timefigures import plot_tracking
@@ -208,6 +208,8 @@ def _write_twin_outputs(args, plan, res, m, chk, fw: float, Ts: float) -> None:
             + "\n"
         )
         _save_signals(Path(tmp), res)
+        if args.no_figures:
+            return
         plot_tracking(
             Path(tmp) / "tracking.png",
             res.t,
@@ -300,7 +302,8 @@ def _describe(lf, f_low, P, delay_s) -> str:
 
 
 def _write_model_outputs(args, plan, res, info: dict, zoom: tuple[float, float]) -> None:
-    """metrics.json, signals.npz, tracking.png (error, zoom on the first move), signals.png."""
+    """metrics.json, signals.npz, tracking.png (error, zoom on the first move) and signals.png
+    (the figures unless --no-figures)."""
 
     from muarc.outputs import output_folder
     from muarc.report.timefigures import plot_signals, plot_tracking
@@ -310,6 +313,8 @@ def _write_model_outputs(args, plan, res, info: dict, zoom: tuple[float, float])
         tmp = Path(out.path)
         (tmp / "metrics.json").write_text(json.dumps(info, indent=1, default=float) + "\n")
         _save_signals(tmp, res, "e_true")
+        if args.no_figures:
+            return
         plot_tracking(
             tmp / "tracking.png", res.t, res.yd, {"tracking error": res.e}, title=title, zoom=zoom
         )
@@ -510,6 +515,7 @@ def register(sub) -> None:
     p.add_argument("--n-sub", type=int, default=1, help="plant sub-steps per sample")
     p.add_argument("--seed", type=int, default=0, help="seed of the noise (if any)")
     p.add_argument("--out", help="folder for metrics.json, signals.npz and the figures")
+    add_figures_flag(p, "metrics.json and signals.npz")
     add_output_flags(p)
     p.set_defaults(func=run)
 

@@ -46,16 +46,20 @@ True
 from __future__ import annotations
 
 import os
+import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 
 from muarc.errors import quote
 from muarc.io._table import Table, check_real, read_table, refuse_complex, write_csv_text
 from muarc.io.errors import DataFileError
 from muarc.outputs import write_file
+
+if TYPE_CHECKING:  # python-control is imported where it is used: reading a file needs none
+    import control as ct
 
 __all__ = [
     "FREQUENCY_COLUMNS",
@@ -151,11 +155,15 @@ class FRFData:
     @property
     def frd(self) -> ct.FrequencyResponseData:
         """As a continuous-time ``control.FrequencyResponseData``."""
+        import control as ct
+
         return ct.frd(self.H, self.omega)
 
     @classmethod
     def from_frd(cls, frd: ct.FrequencyResponseData, source: str = "") -> FRFData:
         """From a SISO ``control.FrequencyResponseData`` (frequencies in rad/s)."""
+        import control as ct
+
         if not isinstance(frd, ct.FrequencyResponseData):
             raise DataFileError(
                 f"expected a control.FrequencyResponseData, found {type(frd).__name__}"
@@ -321,7 +329,8 @@ def as_frf_data(data: object) -> FRFData:
     """
     if isinstance(data, FRFData):
         return data
-    if isinstance(data, ct.FrequencyResponseData):
+    ct = sys.modules.get("control")  # without python-control imported, data is no FRD
+    if ct is not None and isinstance(data, ct.FrequencyResponseData):
         return FRFData.from_frd(data)
     if isinstance(data, str | os.PathLike):
         return read_frf(data)

@@ -67,13 +67,16 @@ import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 
 from muarc.errors import MuarcFileNotFoundError
 from muarc.io.errors import ModelFileError
 from muarc.outputs import write_file
+
+if TYPE_CHECKING:  # python-control is imported where systems are made: a bad file needs none
+    import control as ct
 
 __all__ = [
     "FORMAT_NAME",
@@ -153,6 +156,8 @@ def system_to_dict(sys: ct.LTI, description: str = "") -> dict:
     >>> d["A"], d["dt"]
     ([[-2.0]], 0.0)
     """
+    import control as ct
+
     ss = ct.ss(sys)
     a, b, c, d = (np.asarray(m, float) for m in (ss.A, ss.B, ss.C, ss.D))
     n = ss.nstates
@@ -202,6 +207,8 @@ def system_from_dict(d: Mapping, src: str = "system") -> ct.StateSpace:
     >>> float(system_from_dict({"dt": 0, "num": [4.0], "den": [1.0, 2.0]}).dcgain())
     2.0
     """
+    import control as ct
+
     if not isinstance(d, Mapping):
         raise ModelFileError(f"{src}: expected an object with A, B, C, D (or num, den)")
     dt = d.get("dt", 0.0)
