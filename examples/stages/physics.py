@@ -254,7 +254,9 @@ def _grid(fs_hz: float, n: int = 20000) -> np.ndarray:
                                      np.linspace(nyq * 1e-3, nyq * 0.9999, n)]))  # fmt: skip
 
 
-def check_controller(stage: Stage, K_discrete: ct.StateSpace, n_grid: int = 20000) -> dict:
+def check_controller(
+    stage: Stage, K_discrete: ct.StateSpace, n_grid: int = 20000, *, sampled=None
+) -> dict:
     """Judge u = K e, e = r - y, on the true sampled plant (ZOH, delay, one sample).
 
     Returns ``stable`` (spectral radius of the closed loop < 1), ``disk_margin``
@@ -264,14 +266,15 @@ def check_controller(stage: Stage, K_discrete: ct.StateSpace, n_grid: int = 2000
     ``peak_sensitivity_db``, on ``2 n_grid`` lines up to Nyquist.
     """
     fs = 1.0 / K_discrete.dt
-    Pd = sampled_plant(stage, fs)
+    # the sampled plant and its response on the grid do not depend on the controller:
+    # a sweep of controllers (pid_reference) builds them once per grid
+    Pd, w, P = sampled if sampled is not None else _sampled_on_grid(stage, fs, n_grid)
     Ap, Bp, Cp = np.asarray(Pd.A), np.asarray(Pd.B), np.asarray(Pd.C)
     Ak, Bk = np.asarray(K_discrete.A), np.asarray(K_discrete.B)
     Ck, Dk = np.asarray(K_discrete.C), np.asarray(K_discrete.D)
     Acl = np.block([[Ap - Bp @ Dk @ Cp, Bp @ Ck], [-Bk @ Cp, Ak]])
     rho = float(np.max(np.abs(np.linalg.eigvals(Acl))))
-    w = _grid(fs, n_grid)
-    L = _dt_response(Pd, w) * _dt_response(K_discrete, w)
+    L = P * _dt_response(K_discrete, w)
     S = 1.0 / (1.0 + L)
     magS = np.abs(S)
     above = np.nonzero(magS >= 1.0 / math.sqrt(2.0))[0]
@@ -284,6 +287,13 @@ def check_controller(stage: Stage, K_discrete: ct.StateSpace, n_grid: int = 2000
         "crossover_hz": float(w[cross[0]] / TWO_PI) if len(cross) else float("nan"),
         "peak_sensitivity_db": float(20.0 * np.log10(np.max(magS))),
     }
+
+
+def _sampled_on_grid(stage: Stage, fs: float, n_grid: int):
+    """``(Pd, w, Pd(e^{j w T}))``: the true sampled plant and its response on ``_grid``."""
+    Pd = sampled_plant(stage, fs)
+    w = _grid(fs, n_grid)
+    return Pd, w, _dt_response(Pd, w)
 
 
 def pid(stage: Stage, fc_hz: float, fs_hz: float) -> ct.StateSpace:
@@ -314,9 +324,10 @@ def pid_reference(stage: Stage, fs_hz: float | None = None, min_disk_margin: flo
     is NaN when no crossover in the sweep qualifies.
     """
     fs = fs_hz or stage.sample_rate_hz
+    plants = {n: _sampled_on_grid(stage, fs, n) for n in (1500, 20000)}
 
     def ok(fc: float, n: int):
-        r = check_controller(stage, pid(stage, fc, fs), n)
+        r = check_controller(stage, pid(stage, fc, fs), n, sampled=plants[n])
         return r if r["stable"] and r["disk_margin"] >= min_disk_margin else None
 
     # coarse sweep, then the dense judge on the best few (the coarse grid can miss a peak)

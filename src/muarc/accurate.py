@@ -50,11 +50,14 @@ def dot2(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     >>> float(dot2(a, np.ones((1, 3)))[0]), float((a @ np.ones(3))[0])
     (1.0, 0.0)
     """
-    p, s = two_prod(a[:, 0], b[:, 0])
+    # the products of every column at once (elementwise, so the same numbers); the sum runs
+    # column by column as Dot2's error-free additions must
+    prod, err = two_prod(a, b)
+    p, s = prod[:, 0], err[:, 0]
     for j in range(1, a.shape[1]):
-        h, r = two_prod(a[:, j], b[:, j])
+        h = prod[:, j]
         x = p + h
         z = x - p
-        s = s + (((p - (x - z)) + (h - z)) + r)
+        s = s + (((p - (x - z)) + (h - z)) + err[:, j])
         p = x
     return p + s

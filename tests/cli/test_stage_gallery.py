@@ -24,10 +24,10 @@ from muarc.cli import main
 from muarc.io import load_model
 from tests.stage_gallery import PID_BANDWIDTH_HZ, designed, physics
 
-# ~15-25 s a stage on an idle 2-core machine (identification's structure search and the rho
-# search of the design, built once per session and shared with the identify and analyze
-# tests); what it checks that the unit tests cannot: the four verbs chained on files,
-# defaults only, judged on the true plant
+# 10-20 s of CPU a stage (identification's structure search and the rho search of the design,
+# built once per session and shared with the identify and analyze tests; simulate's figures);
+# what it checks that the unit tests cannot: the four verbs chained on files, defaults only,
+# judged on the true plant
 pytestmark = pytest.mark.slow
 
 

@@ -44,6 +44,22 @@ def test_second_order_loop_against_python_control_and_grid():
     )
 
 
+def test_crossings_are_those_of_the_exact_response():
+    # a finite gain margin: the crossings refined on the loop's own response match
+    # python-control's polynomial method to its root-finding accuracy
+    G, K = 1 / (s + 1) ** 3, ct.tf([4.0], [1.0])
+    m = loop_margins(G, K)
+    gm, pm, _, wpc, wgc, _ = ct.stability_margins(G * K, method="poly")
+    assert (m.gain_margin, m.omega_phase_crossover) == pytest.approx((gm, wpc), rel=1e-9)
+    assert (m.phase_margin_deg, m.omega_gain_crossover) == pytest.approx((pm, wgc), rel=1e-9)
+    # an unstable loop keeps the closest approach of L to -1 (no H-inf norm of S): at or
+    # just below the smallest |1 + L| of a dense grid
+    u = loop_margins(G, ct.tf([12.0], [1.0]))
+    w = np.geomspace(1e-3, 1e3, 200001)
+    dense = float(np.min(np.abs(1 + 12 / (1j * w + 1) ** 3)))
+    assert not u.stable and dense * (1 - 1e-6) <= u.stability_margin <= dense
+
+
 def test_unstable_loop_has_zero_disk_margin():
     m = loop_margins(1 / (s * (s - 1)), ct.tf([0.5], [1.0]))
     assert not m.stable and m.disk_alpha == 0.0

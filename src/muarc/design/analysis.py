@@ -211,7 +211,8 @@ def analyze_controller(
     if margins_full is not None and not margins_full.stable:
         notes.append("closed loop on the full model UNSTABLE")
     both = K_discrete is not None and G_sampled is not None
-    loop = loop_summary(G, K_m, K_discrete if both else None, G_sampled if both else None)
+    loop = loop_summary(G, K_m, K_discrete if both else None, G_sampled if both else None,
+                        margins=margins)  # fmt: skip
     return ControllerAnalysis(
         structure=structure,
         rho=float(rho),

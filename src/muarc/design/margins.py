@@ -41,6 +41,8 @@ import numpy as np
 
 from muarc.design.checks import closed_loop_stable
 from muarc.design.errors import WeightSpecError
+from muarc.robust.freqresp import freqresp_arrays
+from muarc.robust.genplant import ss_arrays
 from muarc.robust.norms import hinfnorm
 
 __all__ = [
@@ -166,6 +168,62 @@ def _disk_margin(L: ct.StateSpace, stable: bool) -> tuple[float, str]:
     return (math.inf if peak == 0 else 1.0 / peak), "fallback: 1/||S - 1/2||_inf (skew 0)"
 
 
+def _refined(f, w: np.ndarray, i: np.ndarray) -> np.ndarray:
+    """Zeros of ``f`` bracketed by ``w[i]``, ``w[i + 1]`` (Brent's method)."""
+    from scipy.optimize import brentq
+
+    return np.array([brentq(f, w[k], w[k + 1]) for k in i], dtype=float)
+
+
+def _classic_margins(
+    omega: np.ndarray, resp, with_sm: bool = True
+) -> tuple[float, float, float, float, float]:
+    """``(gm, pm, sm, wpc, wgc)`` of the loop response ``resp(w)`` by the rules of
+    :func:`control.stability_margins` on a frequency grid.
+
+    Crossings are bracketed on ``omega`` and refined on the exact response (python-control
+    refines them on a spline through the grid, evaluated point by point): the gain margin
+    is at the phase crossover (``L`` real and negative) with ``|log gm|`` smallest, the
+    phase margin at the gain crossover with ``|pm|`` smallest, and ``sm`` the smallest
+    local minimum of ``|1 + L|`` (inf when absent; NaN without ``with_sm``).
+    """
+    from scipy.optimize import minimize_scalar
+
+    def at(w: float) -> complex:
+        return complex(resp(np.array([w]))[0])
+
+    L = resp(omega)
+    i = np.nonzero(np.diff(np.sign(np.angle(-L))))[0]
+    w180 = _refined(lambda w: np.angle(-at(w)), omega, i[L[i].real <= 0])
+    wc = _refined(
+        lambda w: abs(at(w)) - 1.0, omega, np.nonzero(np.diff(np.sign(np.abs(L) - 1)))[0]
+    )
+    dist = np.abs(1.0 + L)
+
+    def closest(k: int) -> float:  # the local minimum of |1 + L| around omega[k + 1]
+        lo, hi = omega[k], omega[k + 2]
+        opts = {"xatol": 1e-8 * hi}
+        return minimize_scalar(lambda w: abs(1.0 + at(w)), bounds=(lo, hi), method="bounded",
+                               options=opts).x  # fmt: skip
+
+    minima = np.nonzero(np.diff(np.sign(np.diff(dist))) > 0)[0] if with_sm else []
+    ws = np.array([closest(k) for k in minima])
+    with np.errstate(divide="ignore"):
+        GM = 1.0 / np.abs(resp(w180)) if w180.size else np.zeros(0)
+    gm, wpc = math.inf, math.nan
+    if GM.size and not np.isinf(GM).all():
+        with np.errstate(divide="ignore"):
+            k = int(np.argmin(np.abs(np.log(GM))))
+        gm, wpc = float(GM[k]), float(w180[k])
+    pm, wgc = math.inf, math.nan
+    if wc.size:
+        PM = np.remainder(np.angle(resp(wc), deg=True), 360.0) - 180.0
+        k = int(np.argmin(np.abs(PM)))
+        pm, wgc = float(PM[k]), float(wc[k])
+    sm = float(np.min(np.abs(1.0 + resp(ws)))) if ws.size else math.inf
+    return gm, pm, (sm if with_sm else math.nan), wpc, wgc
+
+
 def loop_margins(G: ct.LTI, K_m: ct.LTI, omega: np.ndarray | None = None) -> LoopMargins:
     """Classic and disk margins of ``L = G K_m`` (see the module docstring).
 
@@ -186,8 +244,13 @@ def loop_margins(G: ct.LTI, K_m: ct.LTI, omega: np.ndarray | None = None) -> Loo
         p = np.abs(np.linalg.eigvals(L.A)) if L.nstates else np.array([1.0])
         p = p[p > 0] if np.any(p > 0) else np.array([1.0])
         omega = np.geomspace(p.min() / 100, p.max() * 100, 6000)
-    frd = ct.frd(L, omega)
-    gm, pm, sm, wpc, wgc, _ = ct.stability_margins(frd)
+    arrays = ss_arrays(L)
+    # the stability margin of a stable loop is 1/||S||_inf (below), not a grid minimum
+    gm, pm, sm, wpc, wgc = _classic_margins(
+        np.sort(np.asarray(omega, float)),
+        lambda w: freqresp_arrays(*arrays, w)[:, 0, 0],
+        not stable,
+    )
     if stable:
         S = ct.feedback(ct.ss([], [], [], [[1.0]]), L, sign=-1)
         sm = 1.0 / float(hinfnorm(ct.ss(S))[0])
@@ -353,7 +416,9 @@ def w_plane_hz(nu: float | np.ndarray, sample_period_s: float) -> float | np.nda
     return (2.0 / T) * np.arctan(np.asarray(nu, float) * T / 2.0) / (2.0 * math.pi)
 
 
-def loop_summary(G, K_m, Kd=None, Gd=None, n_grid: int = 4000) -> dict:
+def loop_summary(
+    G, K_m, Kd=None, Gd=None, n_grid: int = 4000, margins: LoopMargins | None = None
+) -> dict:
     """What an engineer reads first about the loop ``u = K_m (yd - y)`` on ``G``.
 
     The disk margin, with its gain and phase ranges, is that of
@@ -371,6 +436,8 @@ def loop_summary(G, K_m, Kd=None, Gd=None, n_grid: int = 4000) -> dict:
         Discrete controller and plant at the same sampling period.
     n_grid : int
         Grid points (log-spaced, up to the Nyquist frequency for the sampled loop).
+    margins : LoopMargins, optional
+        :func:`loop_margins` of ``(G, K_m)`` when the caller has it already.
 
     Returns
     -------
@@ -387,7 +454,7 @@ def loop_summary(G, K_m, Kd=None, Gd=None, n_grid: int = 4000) -> dict:
     >>> round(r["phase_margin_deg"], 1), r["gain_margin_upper"], r["loop"]
     (51.8, inf, 'continuous')
     """
-    lm = loop_margins(G, K_m)
+    lm = loop_margins(G, K_m) if margins is None else margins
     out = {
         "stable": lm.stable,
         "disk_margin": lm.disk_alpha,

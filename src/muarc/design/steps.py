@@ -11,6 +11,7 @@ import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 
 import control as ct
 import numpy as np
@@ -168,13 +169,22 @@ class _Problem:
         """The model of the sampled-loop check: the full model when given."""
         return self.full if self.full is not None else self.G
 
+    # rho only scales the performance outputs: the interconnection is built once per model
+    @cached_property
+    def _base(self):
+        return generalized_plant(self.structure, self.G, self.weights, self.opt.units)
+
+    @cached_property
+    def _syn_base(self):
+        return generalized_plant(self.structure, self.G_syn, self.weights, self.opt.units)
+
     def plant(self, rho: float):
         """The generalised plant at ``rho`` (every check is on it)."""
-        return generalized_plant(self.structure, self.G, self.weights, self.opt.units, rho)
+        return self._base.scale_performance(rho) if rho != 1.0 else self._base
 
     def syn_plant(self, rho: float):
         """The plant the synthesis runs on (``G`` with its j-axis poles shifted for mixsyn)."""
-        return generalized_plant(self.structure, self.G_syn, self.weights, self.opt.units, rho)
+        return self._syn_base.scale_performance(rho) if rho != 1.0 else self._syn_base
 
     def discretise(self, K_m: ct.StateSpace) -> DiscreteLTI:
         opt = self.opt
