@@ -53,16 +53,29 @@ def _thin_log_minor_ticks(fig) -> None:
                 axis.set_minor_locator(LogLocator(base=10.0, subs=(2.0, 5.0)))
 
 
+#: resolution of every report figure (dots per inch)
+DPI = 110
+
+
 def _save(fig, path: Path) -> Path:
+    from matplotlib.layout_engine import PlaceHolderLayoutEngine
+
     path = Path(path)
     _thin_log_minor_ticks(fig)
-    fig.savefig(path, dpi=110)
+    fig.set_dpi(DPI)  # the layout is computed at the resolution savefig draws with
+    engine = fig.get_layout_engine()
+    if engine is not None and not isinstance(engine, PlaceHolderLayoutEngine):
+        # the layout, then a plain save: with an engine set, savefig draws the whole
+        # figure once more only to run it (same pixels)
+        engine.execute(fig)
+        fig.set_layout_engine(None)
+    fig.savefig(path, dpi=DPI)
     _plt().close(fig)
     return path
 
 
 def _subplots(*args, **kwargs):
-    # constrained layout is computed once, at save time (tight_layout renders twice)
+    # constrained layout is computed once, by _save (tight_layout renders twice)
     return _plt().subplots(*args, layout="constrained", **kwargs)
 
 

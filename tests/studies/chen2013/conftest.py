@@ -1,4 +1,5 @@
-"""Shared, session-scoped identification runs (each takes ~1-2 s) and the quick design."""
+"""Shared, session-scoped identification runs (each takes ~1-2 s), the quick design and
+the quick study (``muarc reproduce --quick``)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ import numpy as np
 import pytest
 
 from muarc.studies.chen2013 import identify_twin
+from muarc.studies.chen2013.config import load_config
 from muarc.studies.chen2013.design import QUICK_SETTINGS, design_mu_controller
 from muarc.studies.chen2013.twin import default_twin
 
@@ -40,3 +42,21 @@ QUICK_DESIGN = pytest.mark.xdist_group("chen2013_quick_design")
 def quick_design():
     """``design_mu_controller(**QUICK_SETTINGS)``; tests using it are marked ``QUICK_DESIGN``."""
     return design_mu_controller(**QUICK_SETTINGS)
+
+
+#: the xdist work unit of the tests that use :func:`quick_reproduce`: one worker runs them
+#: all, so the study (about 25 s on an idle core) is run once
+QUICK_REPRODUCE = pytest.mark.xdist_group("chen2013_quick_reproduce")
+
+
+@pytest.fixture(scope="session")
+def quick_reproduce(tmp_path_factory):
+    """``(folder, result)`` of ``reproduce(load_config(quick=True))``, read-only.
+
+    The folder is ``report`` inside a folder of its own (tests check that nothing else is
+    left there).  Tests using it are marked ``QUICK_REPRODUCE``.
+    """
+    from muarc.studies.chen2013.reproduce import reproduce
+
+    out = tmp_path_factory.mktemp("rep") / "report"
+    return out, reproduce(load_config(quick=True), out_dir=out, verbose=False)

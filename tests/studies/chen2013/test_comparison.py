@@ -6,7 +6,6 @@ import pytest
 
 from muarc.studies.chen2013 import paper
 from muarc.studies.chen2013.design import analyse_controller
-from muarc.studies.chen2013.fixed_order import design_fixed_order
 from muarc.studies.chen2013.generalized_plant import paper_generalized_plant
 from muarc.studies.chen2013.real_uncertainty import (
     REAL_RANGES,
@@ -15,7 +14,7 @@ from muarc.studies.chen2013.real_uncertainty import (
     uncertain_stage,
 )
 from muarc.uncertain import usubs
-from tests.studies.chen2013.conftest import QUICK_DESIGN
+from tests.studies.chen2013.conftest import QUICK_REPRODUCE
 
 W = np.array([1.0, 30.0, 285.5, 467.5, 2000.0])  # rad/s: rigid body, both sides of the mode
 
@@ -63,13 +62,19 @@ def test_real_model_with_vanishing_ranges_gives_the_complex_rs_margin():
 
 
 @pytest.mark.slow
-@QUICK_DESIGN
-def test_fixed_order_design_meets_the_rs_target_without_reduction(quick_design):
-    base = quick_design
-    d = design_fixed_order(base)
+@QUICK_REPRODUCE
+def test_fixed_order_design_meets_the_rs_target_without_reduction(quick_reproduce):
+    # the order-9 design of the quick study's comparison step (design_fixed_order on the
+    # reduced design of the identified G1 G2), shared with test_reproduce: no design here
+    study = quick_reproduce[1].study
+    base, d = study.design.design, study.design.comparison.fixed[0]
     assert d.order == 9 and d.status == "ok" and d.meets_target
     assert d.rs_margin >= 1.13
     # the study's own check, again, on the returned controller
-    a = analyse_controller(d.K, omega=base.omega, perf_scale=base.rho)
+    assert study.design.weight == "paper eq. 19"  # the weights the design was made with
+    G = study.ident.raw.stage.nominal
+    a = analyse_controller(
+        d.K, G=G, weights=paper.weights(), omega=base.omega, perf_scale=base.rho
+    )
     assert a.rs_margin == pytest.approx(d.rs_margin, rel=1e-9)
     assert a.stable_on_twin and a.stable_on_paper_plant

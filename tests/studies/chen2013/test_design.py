@@ -9,6 +9,7 @@ import pytest
 from muarc.errors import MuarcError
 from muarc.studies.chen2013 import paper
 from muarc.studies.chen2013.design import (
+    QUICK_SETTINGS,
     MuDesignInputError,
     analyse_controller,
     design_mu_controller,
@@ -55,11 +56,14 @@ def test_grid_free_rs_margin_not_above_grid(design):
     assert design.report.mu_rs_exact >= design.report.mu_rs * (1 - 1e-9)
 
 
-def test_deterministic(design):
-    d2 = design_mu_controller()
-    assert d2.rho == design.rho and d2.order == design.order
-    assert d2.rs_margin == pytest.approx(design.rs_margin, rel=1e-12)
-    np.testing.assert_allclose(d2.K_um.A, design.K_um.A, rtol=1e-12, atol=1e-12)
+@QUICK_DESIGN
+def test_deterministic(quick_design):
+    # the same steps (rho search, D-K, reduction) as the default settings, on the quick
+    # grid: a second run of the design repeats the first to rounding
+    d2 = design_mu_controller(**QUICK_SETTINGS)
+    assert d2.rho == quick_design.rho and d2.order == quick_design.order
+    assert d2.rs_margin == pytest.approx(quick_design.rs_margin, rel=1e-12)
+    np.testing.assert_allclose(d2.K_um.A, quick_design.K_um.A, rtol=1e-12, atol=1e-12)
 
 
 @QUICK_DESIGN

@@ -20,6 +20,7 @@ from muarc.studies.chen2013 import reproduce as reproduce_module
 from muarc.studies.chen2013.config import load_config
 from muarc.studies.chen2013.reproduce import ReproduceResult, _write_results, reproduce
 from muarc.studies.chen2013.steps import CaseMetrics, StudyResults
+from tests.studies.chen2013.conftest import QUICK_REPRODUCE
 
 SRC = str(Path(__file__).resolve().parents[3] / "src")
 
@@ -53,16 +54,10 @@ class _Page(HTMLParser):
         self.open_tags.pop()
 
 
-@pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("rep") / "report"
-    res = reproduce(load_config(quick=True), out_dir=out, verbose=False)
-    return out, res
-
-
 @pytest.mark.slow
-def test_three_files_and_contract_keys(quick_run):
-    out, res = quick_run
+@QUICK_REPRODUCE
+def test_three_files_and_contract_keys(quick_reproduce):
+    out, res = quick_reproduce
     for name in ("report.html", "report.md", "results.json"):
         assert (out / name).is_file()
     r = strict_loads((out / "results.json").read_text())
@@ -109,10 +104,11 @@ def test_three_files_and_contract_keys(quick_run):
 
 
 @pytest.mark.slow
-def test_printed_K_margins_labelled_everywhere(quick_run):
+@QUICK_REPRODUCE
+def test_printed_K_margins_labelled_everywhere(quick_reproduce):
     # issue 11: the printed K's RS margin on eq. 7's G1 G2 (0.918) and on the identified
     # model (about 1.02) are shown both, labelled, on the terminal and in the report
-    out, res = quick_run
+    out, res = quick_reproduce
     pc = res.results["paper_controller"]
     assert pc["rs_margin_on_paper_model"] == pytest.approx(0.918, abs=0.002)
     assert 0.99 < pc["rs_margin"] < 1.05
@@ -129,8 +125,9 @@ def test_printed_K_margins_labelled_everywhere(quick_run):
 
 
 @pytest.mark.slow
-def test_acceptance_on_quick_run(quick_run):
-    _, res = quick_run
+@QUICK_REPRODUCE
+def test_acceptance_on_quick_run(quick_reproduce):
+    _, res = quick_reproduce
     r = res.results
     # C1 beats C2 in eM and eF at both speeds (issue: reproduce acceptance)
     for speed in ("low", "high"):
@@ -146,8 +143,9 @@ def test_acceptance_on_quick_run(quick_run):
 
 
 @pytest.mark.slow
-def test_html_references_valid_pngs(quick_run):
-    out, _ = quick_run
+@QUICK_REPRODUCE
+def test_html_references_valid_pngs(quick_reproduce):
+    out, _ = quick_reproduce
     page = _Page()
     page.feed((out / "report.html").read_text())
     assert page.open_tags == ["html"] or page.open_tags == []
@@ -177,10 +175,11 @@ document.getElementById("r").onload = function () {
 
 
 @pytest.mark.slow
+@QUICK_REPRODUCE
 @pytest.mark.skipif(shutil.which("chromium") is None, reason="headless Chromium not installed")
-def test_report_renders_in_headless_chromium(quick_run, tmp_path):
+def test_report_renders_in_headless_chromium(quick_reproduce, tmp_path):
     # the report opens in a real browser: every image decodes, no console errors
-    out, _ = quick_run
+    out, _ = quick_reproduce
     site = tmp_path / "site"
     shutil.copytree(out, site)
     (site / "probe.html").write_text(_PROBE)
@@ -410,7 +409,7 @@ def _wait_for(p: subprocess.Popen, marker: str, timeout: float = 300.0) -> list[
 )
 def test_signal_during_a_step_cleans_up(tmp_path, sig, code, marker):
     # issue 11: SIGTERM/SIGINT during any step: no .muarc-tmp folder left, exit 143/130,
-    # one line on stderr, no traceback
+    # one line on stderr, no traceback (a process of its own: the signal and exit code)
     out = tmp_path / "rep"
     p = _start(out)
     try:

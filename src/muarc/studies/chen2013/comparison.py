@@ -30,11 +30,16 @@ from muarc.studies.chen2013.real_uncertainty import (
 )
 from muarc.studies.chen2013.steps import CaseMetrics
 
-__all__ = ["DesignComparison", "compare_designs", "with_tracking"]
+__all__ = ["QUICK_COMPARISON", "DesignComparison", "compare_designs", "with_tracking"]
 
 #: grid of the D-G-K design and of the real-parameter analyses (rad/s): D-G-K's
 #: mixed-μ steps cost about 1 s per 5 points, so it is coarser than the design grid
 DGK_OMEGA = np.geomspace(0.1, 1e5, 41)
+
+#: :func:`compare_designs` settings of ``muarc reproduce --quick``, fewer iterations as
+#: for the quick design: one fixed-order D-K iteration (it starts from the reduced
+#: design's controller and D-scales), two D-G-K iterations (it starts unscaled)
+QUICK_COMPARISON: Mapping[str, int] = {"dk_iterations": 1, "dgk_iterations": 2}
 
 
 @dataclass(frozen=True)

@@ -211,7 +211,7 @@ def _step_design(cfg: ReproduceConfig, ident: IdentStep, prog: Progress) -> Desi
     # curves show the narrow RS peak of G3's modes near 1330 rad/s
     final = analyse_controller(design.K, G=G, weights=weights, omega=omega, perf_scale=design.rho)
     data_weights = {**paper.weights(), "wunc": idr.weight.tf}
-    comparison = _step_comparison(design, G, weights, idr.stage, prog)
+    comparison = _step_comparison(design, G, weights, idr.stage, prog, quick=cfg.quick)
     return DesignStep(
         design=design,
         final=final,
@@ -266,16 +266,20 @@ def _design_variants(
     return tuple(variants)
 
 
-def _step_comparison(design: Any, G: Any, weights: Any, stage: Any, prog: Progress) -> Any:
+def _step_comparison(
+    design: Any, G: Any, weights: Any, stage: Any, prog: Progress, *, quick: bool = False
+) -> Any:
     """The direct fixed-order and the D-G-K designs next to the reduced one (at its rho).
 
-    The real-parameter model takes the identified mass and damping of G1 (eq. 7's G2).
+    The real-parameter model takes the identified mass and damping of G1 (eq. 7's G2);
+    ``quick`` runs fewer iterations (:data:`.comparison.QUICK_COMPARISON`).
     """
-    from muarc.studies.chen2013.comparison import compare_designs
+    from muarc.studies.chen2013.comparison import QUICK_COMPARISON, compare_designs
     from muarc.studies.chen2013.real_uncertainty import uncertain_stage
 
     G_unc = uncertain_stage(M=float(stage.M_fd), B=float(stage.B_fd))
-    return compare_designs(design, G, weights, G_unc=G_unc, progress=prog.info)
+    settings = QUICK_COMPARISON if quick else {}
+    return compare_designs(design, G, weights, G_unc=G_unc, progress=prog.info, **settings)
 
 
 def _step_experiments(
