@@ -56,6 +56,7 @@ CHILD = textwrap.dedent(
 )
 
 
+# slow: a fresh process (imports, kernel loaded) receives the signal and exits with its code
 @POSIX
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
 def test_signal_stops_a_long_simulation_within_a_second(sig, code):

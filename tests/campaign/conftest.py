@@ -9,9 +9,11 @@ import pytest
 from tests.campaign.toy import toy_spec
 
 
-@pytest.fixture(scope="session")
+# module scope: an idle cluster still costs ~10 % of a core (heartbeats of the scheduler,
+# nannies and workers), which a session fixture would spend until the session ends
+@pytest.fixture(scope="module")
 def cluster():
-    """A LocalCluster of 2 worker processes (1 thread each), shared by the Dask tests."""
+    """A LocalCluster of 2 worker processes (1 thread each), shared by a module's Dask tests."""
     distributed = pytest.importorskip("distributed")
     c = distributed.LocalCluster(
         n_workers=2,

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +28,32 @@ def toy_plugin_env(tmp_path: Path) -> dict[str, str]:
     (info / "entry_points.txt").write_text("[muarc.campaigns]\ntoy = tests.campaign.toy\n")
     path = os.pathsep.join([str(site), str(ROOT / "src"), str(ROOT)])
     return {**os.environ, "PYTHONPATH": path}
+
+
+#: the start of a fresh interpreter where the toy case is registered by import: a campaign
+#: naming it then skips the scan of the installed providers, which imports every study
+#: (python-control and scipy included: about 2 s of CPU per process)
+_TOY_FIRST = "import sys\nimport tests.campaign.toy\n"
+
+#: ``muarc ARGS`` as the console script runs it
+CLI = "from muarc.cli import main\nraise SystemExit(main(sys.argv[1:]))\n"
+
+
+def toy_process(code: str, *args: str) -> subprocess.Popen:
+    """``python -c CODE ARGS`` (text pipes) with the toy case registered before ``CODE``.
+
+    For the tests where a separate process is the point (a signal, a kill, a second
+    writer) but the discovery of plug-ins is not: that is ``toy_plugin_env``'s.
+    """
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), str(ROOT)])}
+    return subprocess.Popen(
+        [sys.executable, "-c", _TOY_FIRST + code, *args],
+        env=env,
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def assert_same_results(a, b):
@@ -67,12 +95,23 @@ def churn_faults(n_iter: int = 8) -> float:
 
 
 def toy_toml(
-    path: Path, runs: int, sleep: float = 0.0, batch: int | None = None, seed: int = 3
+    path: Path,
+    runs: int,
+    sleep: float = 0.0,
+    batch: int | None = None,
+    seed: int = 3,
+    report: str | None = None,
 ) -> Path:
-    """A campaign file of the toy case: 2 modes x 2 omegas, k and zeta drawn."""
+    """A campaign file of the toy case: 2 modes x 2 omegas, k and zeta drawn.
+
+    ``report``: the one metric the report shows (2 figures instead of 6), for tests
+    where a report is written but its figures are not what is checked.
+    """
     lines = [f'case = "{REF}"', f"runs = {runs}", f"seed = {seed}"]
     if batch:
         lines.append(f"batch_size = {batch}")
+    if report:
+        lines += ["[report]", f'metrics = ["{report}"]']
     lines += [
         "[settings]",
         f"sleep = {sleep}",

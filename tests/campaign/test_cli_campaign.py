@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import json
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -15,9 +13,10 @@ import pytest
 from muarc.campaign import load_spec, read_results, run_campaign
 from muarc.cli import main
 from tests.campaign.helpers import (
+    CLI,
     assert_every_run_once,
     assert_same_results,
-    toy_plugin_env,
+    toy_process,
     toy_toml,
 )
 from tests.campaign.toy import REF, toy_spec
@@ -84,35 +83,21 @@ def test_unknown_scheduler_fails_fast_nothing_written(tmp_path, capsys, addr, ms
     assert not out.exists()
 
 
-def _start(toml: Path, out: Path) -> subprocess.Popen:
-    env = toy_plugin_env(toml.parent)
-    return subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "muarc.cli",
-            "campaign",
-            str(toml),
-            "--out",
-            str(out),
-            "--workers",
-            "1",
-            "--quiet",
-        ],
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+@pytest.fixture(scope="module")
+def serial_200(tmp_path_factory):
+    """The 200 runs of the interrupted campaign, serially in this process."""
+    out = tmp_path_factory.mktemp("ref") / "c"
+    run_campaign(toy_spec(runs=50), out, workers=1, quiet=True, report=False)
+    return read_results(out)
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGKILL], ids=["ctrl-c", "killed"])
-def test_interrupted_client_resumes_to_the_serial_result(tmp_path, sig):
-    toml = toy_toml(tmp_path / "c.toml", 125, sleep=0.004, batch=25)
-    run_campaign(toy_spec(runs=125), tmp_path / "ref", workers=1, quiet=True, report=False)
-    serial = read_results(tmp_path / "ref")
+def test_interrupted_client_resumes_to_the_serial_result(tmp_path, serial_200, sig):
+    # 20 batches of 40 ms: the client is stopped after 3 (the rest, resumed, takes < 1 s)
+    toml = toy_toml(tmp_path / "c.toml", 50, sleep=0.004, batch=10)
     out = tmp_path / "out"
-    proc = _start(toml, out)
+    # a separate client: the signal and the kill must hit the process that writes
+    proc = toy_process(CLI, "campaign", str(toml), "--out", str(out), "--workers", "1", "--quiet")
     parts = out / "results.parquet"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
@@ -127,7 +112,7 @@ def test_interrupted_client_resumes_to_the_serial_result(tmp_path, sig):
     if sig == signal.SIGINT:
         # one line, and it says what is kept: nothing removes the saved runs
         assert proc.returncode == 130 and err.strip().splitlines() == [
-            f"muarc: interrupted (SIGINT); {25 * n_parts} of 500 runs are saved in "
+            f"muarc: interrupted (SIGINT); {10 * n_parts} of 200 runs are saved in "
             f"{out / 'results.parquet'}; run again with --resume to compute the rest"
         ]
         assert json.loads((out / "campaign.json").read_text())["status"] == "interrupted"
@@ -135,14 +120,15 @@ def test_interrupted_client_resumes_to_the_serial_result(tmp_path, sig):
         assert proc.returncode == -signal.SIGKILL
     # no half-written batch is visible: the dataset reads, whole batches only
     partial = read_results(out)
-    assert partial.num_rows == 25 * n_parts
+    assert partial.num_rows == 10 * n_parts
     res = run_campaign(load_spec(toml), out, workers=1, resume=True, quiet=True, report=False)
-    assert res.n_computed == 500 - 25 * n_parts
+    assert res.n_computed == 200 - 10 * n_parts
     table = read_results(out)
-    assert_every_run_once(table, 500)
-    assert_same_results(table.drop(["message"]), serial.drop(["message"]))
+    assert_every_run_once(table, 200)
+    assert_same_results(table.drop(["message"]), serial_200.drop(["message"]))
 
 
+# slow: the verb end to end, the paper case run and its report written
 def test_montecarlo_is_a_one_case_campaign(tmp_path, capsys):
     out = tmp_path / "mc"
     assert (
@@ -169,9 +155,10 @@ def test_montecarlo_is_a_one_case_campaign(tmp_path, capsys):
     assert (out / "report.html").is_file()
 
 
+# slow: `--workers 2` starts the local cluster of muarc itself (no shared fixture)
 def test_workers_1_and_2_identical_run_by_run(tmp_path):
     pytest.importorskip("distributed")
-    f = toy_toml(tmp_path / "c.toml", 50)
+    f = toy_toml(tmp_path / "c.toml", 50, report="eM")
     for w in ("1", "2"):
         assert main(["campaign", str(f), "--out", str(tmp_path / w), "--workers", w,
                      "--quiet"]) == 0  # fmt: skip

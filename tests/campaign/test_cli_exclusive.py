@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 import time
 
 import pytest
@@ -14,7 +12,7 @@ import pytest
 from muarc.campaign import CampaignFolderError, read_results, run_campaign
 from muarc.cli import main
 from muarc.output_guards import lock_path
-from tests.campaign.helpers import assert_every_run_once, toy_plugin_env, toy_toml
+from tests.campaign.helpers import assert_every_run_once, toy_process, toy_toml
 from tests.campaign.toy import toy_spec
 
 pytest.importorskip("pyarrow")
@@ -26,10 +24,14 @@ def test_second_campaign_on_the_same_new_folder_is_refused(tmp_path, capsys):
     first = toy_toml(tmp_path / "first.toml", 25, sleep=0.01, seed=1)
     second = toy_toml(tmp_path / "second.toml", 3, seed=2)
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "muarc.cli", "campaign", str(first), "--out", str(out),
-           "--workers", "1", "--quiet"]  # fmt: skip
-    proc = subprocess.Popen(cmd, env=toy_plugin_env(tmp_path), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)  # fmt: skip
+    # the holder only has to be another process writing the folder: no report (seconds of
+    # matplotlib that the lock does not depend on)
+    proc = toy_process(
+        "from muarc.campaign import load_spec, run_campaign\n"
+        "run_campaign(load_spec(sys.argv[1]), sys.argv[2], workers=1, quiet=True, report=False)",
+        str(first),
+        str(out),
+    )
     try:
         deadline = time.monotonic() + 120
         while not lock_path(out).exists() and proc.poll() is None and time.monotonic() < deadline:

@@ -52,7 +52,7 @@ def test_workers_of_a_local_cluster_import_nothing_from_the_current_folder(tmp_p
     marker = cwd / "IMPORTED"
     for name in ("multiprocessing", "dask", "numpy"):
         (cwd / f"{name}.py").write_text(f"open({str(marker)!r}, 'w').close()\n")
-    toy_toml(cwd / "c.toml", 2)
+    toy_toml(cwd / "c.toml", 2, report="eM")
     p = subprocess.run(
         [sys.executable, "-m", "muarc.cli", "campaign", "c.toml", "--out", "o", "--workers", "2",
          "--quiet"],

@@ -14,6 +14,7 @@ from tests.campaign.helpers import assert_every_run_once, assert_same_results, c
 pytest.importorskip("distributed")
 
 
+# slow: a real worker process is SIGKILLed mid-campaign and the nanny starts a new one
 def test_killed_worker_loses_nothing_and_results_match_serial(cluster, serial_2000, tmp_path):
     from distributed import Client
 
@@ -109,6 +110,7 @@ def test_scheduler_file_connects_to_the_cluster(cluster, tmp_path, capsys):
 _MALLOC_VARS = ("MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_", "MALLOC_ARENA_MAX")
 
 
+# slow: each case starts its own cluster, since the environment is read when workers spawn
 @pytest.mark.parametrize(
     ("exported", "in_worker"),
     [

@@ -143,6 +143,7 @@ def test_row_band_skips_leading_and_trailing_zeros():
     np.testing.assert_array_equal(row_band(m), [[1, 3], [4, 4], [0, 4]])  # [4, 4): empty
 
 
+# slow: MUARC_KERNEL is read once, at import: only a fresh interpreter sees it
 def test_python_kernel_warns_once_and_info_says_so():
     """MUARC_KERNEL=python: one warning on stderr for two runs; `muarc info` names the kernel."""
     code = (

@@ -338,6 +338,8 @@ class DigitalTwin:
         if p.ripple_amplitude:
             f1 = f1 + p.ripple_amplitude * np.sin(2 * np.pi * y / p.ripple_period)
         f2 = -(1.0 - p.split) * self.friction_force(v2)
+        if x.ndim == 1:  # one state (an ODE solver's call): np.stack costs more than the forces
+            return np.array([f1, f2])
         return np.stack([f1, f2], axis=-1)
 
     def limit(self, u: float) -> tuple[float, bool]:
