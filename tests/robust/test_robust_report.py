@@ -33,14 +33,23 @@ def test_siso_peaks_are_analytic(siso):
     assert r.mu_rs_grid == pytest.approx(rs.max(), rel=1e-6)
     assert r.mu_np == pytest.approx(nps.max(), rel=1e-6)
     assert r.mu_rp == pytest.approx((rs + nps).max(), rel=1e-4)
-    # the reported RS peak is grid-free (one full block: ||wI T||_inf)
+    # the reported RS peak is grid-free (one full block: ||wI T||_inf), checked against
+    # a 200 001-point grid: every 100th point locates the (single, smooth) peak, then
+    # the grid's points within one such step of it are all read
     fine = np.geomspace(OMEGA[0], OMEGA[-1], 200_001)
-    Lf = (G * K)(1j * fine)
-    rs_fine = np.abs(wI(1j * fine) * Lf / (1 + Lf))
+    GK = G * K
+
+    def rs_at(w):
+        Lf = GK(1j * w)
+        return np.abs(wI(1j * w) * Lf / (1 + Lf))
+
+    j = 100 * int(np.argmax(rs_at(fine[::100])))
+    near = fine[max(j - 100, 0) : j + 101]
+    rs_fine = rs_at(near)
     assert r.mu_rs == pytest.approx(rs_fine.max(), rel=1e-6)
     assert r.mu_rs >= r.mu_rs_grid
     assert r.rs_margin == pytest.approx(1 / r.mu_rs, rel=1e-12)
-    assert r.omega_rs == pytest.approx(fine[np.argmax(rs_fine)], rel=1e-3)
+    assert r.omega_rs == pytest.approx(near[np.argmax(rs_fine)], rel=1e-3)
     assert np.allclose(r.rp_lower, rs + nps, rtol=1e-3)
     assert np.all(r.rp_lower <= r.rp_upper * (1 + 1e-9))
 

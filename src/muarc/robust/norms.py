@@ -89,8 +89,10 @@ def hinfnorm_arrays(a, b, c, d, *, stable: bool | None = None, rtol: float = 1e-
     dn = float(np.linalg.norm(d, 2)) if d.size else 0.0
     if n == 0 or b.shape[1] == 0 or c.shape[0] == 0:
         return dn, np.inf
-    ev = np.linalg.eigvals(a)
-    if stable is not True and np.max(ev.real) >= 0:
+    # a caller that knows the loop is stable has its poles already: the eigenvalues
+    # are needed here only for the check and for the fallback below
+    ev = None if stable is True else np.linalg.eigvals(a)
+    if ev is not None and np.max(ev.real) >= 0:
         return np.inf, np.nan
     lb, wpk = dn, np.inf
     try:
@@ -98,6 +100,7 @@ def hinfnorm_arrays(a, b, c, d, *, stable: bool | None = None, rtol: float = 1e-
         if np.isfinite(g1) and g1 > lb:
             lb, wpk = g1, (np.inf if not np.isfinite(f1) else abs(f1))
     except Exception:  # SLICOT failure (e.g. poles too close to the axis): own iteration
+        ev = np.linalg.eigvals(a) if ev is None else ev
         cand = np.unique(np.r_[0.0, np.abs(ev), np.abs(ev.imag)])
         vals = [sigma_max(a, b, c, d, w) for w in cand]
         i = int(np.argmax(vals))

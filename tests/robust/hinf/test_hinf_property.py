@@ -15,7 +15,6 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from muarc.robust.hinf.hinfsyn import hinfsyn
-from muarc.robust.norms import sigma_max
 from tests.robust.hinf.test_hinf_certified import _slycot_floor
 
 N_EXAMPLES = 30
@@ -83,12 +82,14 @@ def loop_peak(cl, omegas) -> tuple[float, float]:
         elif np.isfinite(w0):
             ws.append(0.0)
     terms = [vals[0]]
-    for w in ws:
-        vals.append(sigma_max(a, b, c, d, w))
-        m = 1j * w * np.eye(n) - a
-        x = np.abs(np.linalg.solve(m, b))
-        size = np.abs(c) @ x + np.abs(c @ np.linalg.inv(m)) @ np.abs(m) @ x
-        terms.append(vals[0] + np.linalg.norm(size, 2))
+    if ws:  # all frequencies at once: one batched LU solve per quantity
+        w = np.asarray(ws)
+        m = 1j * w[:, None, None] * np.eye(n) - a
+        x = np.linalg.solve(m, np.broadcast_to(b, (w.size, *b.shape)))
+        vals += list(np.linalg.norm(c @ x + d, 2, axis=(1, 2)))
+        xa = np.abs(x)
+        size = np.abs(c) @ xa + np.abs(c @ np.linalg.inv(m)) @ np.abs(m) @ xa
+        terms += list(vals[0] + np.linalg.norm(size, 2, axis=(1, 2)))
     return max(vals), (n + 1) * EPS * max(terms)
 
 

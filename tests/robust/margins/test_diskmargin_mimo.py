@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from muarc.robust.margins.diskmargin import diskmargin
-from muarc.robust.margins.multiloop import loop_disk_margins, multiloop_disk_margin
+from muarc.robust.margins.multiloop import LoopDiskMargins, multiloop_disk_margin
 
 # MathWorks, diskmargin reference page, "Disk Margins of MIMO Feedback Loop": the spinning
 # satellite of "MIMO Stability Margins for Spinning Satellite" (a = 10) with C = [1 -2; 0 1]
@@ -20,8 +20,18 @@ def _pole_on_axis(cl: ct.StateSpace, w0: float) -> float:
     return float(np.min(np.abs(p - 1j * w0)) / max(1.0, np.max(np.abs(p))))
 
 
-def test_satellite_multiloop_margin_is_certified_and_matches_ab13md():
-    r = loop_disk_margins(SAT, C_SAT)
+@pytest.fixture(scope="module")
+def sat_margins():
+    """The satellite's margins through the MATLAB front ``diskmargin(P, C)``, computed once:
+    the front hands a plant and controller to ``loop_disk_margins`` unchanged."""
+    from muarc.robust import diskmargin as front
+
+    return front(SAT, C_SAT)
+
+
+def test_satellite_multiloop_margin_is_certified_and_matches_ab13md(sat_margins):
+    r = sat_margins
+    assert isinstance(r, LoopDiskMargins)
     for m in (r.multiloop_input, r.multiloop_output):
         # two complex scalars: the D-scaled upper bound is exact, so the guaranteed margin and
         # the margin reached by the destabilising Delta agree to the bound's tolerance (1e-6)
@@ -40,8 +50,8 @@ def test_satellite_multiloop_margin_is_certified_and_matches_ab13md():
     assert min(x.disk_margin for x in r.input) > 3 * r.multiloop_input.disk_margin
 
 
-def test_worst_perturbation_destabilises_at_the_critical_frequency():
-    m = multiloop_disk_margin(SAT, C_SAT, where="input")
+def test_worst_perturbation_destabilises_at_the_critical_frequency(sat_margins):
+    m = sat_margins.multiloop_input  # multiloop_disk_margin(SAT, C_SAT, where="input")
     cl = ct.feedback(SAT * m.worst_perturbation, C_SAT)
     assert _pole_on_axis(cl, m.frequency) <= 1e-8
     # each factor lies on the boundary of the disk D(alpha, 0)
@@ -74,13 +84,13 @@ def test_unstable_loop_has_zero_margin():
     assert m.disk_margin == 0.0 and not m.stable
 
 
-def test_front_gives_the_matlab_forms():
+def test_front_gives_the_matlab_forms(sat_margins):
     from muarc.robust import diskmargin as front
 
     Lo = SAT * C_SAT
     mm = front(Lo, multiloop=True)
     assert mm.disk_margin == pytest.approx(0.37615207, rel=1e-6)
-    pc = front(SAT, C_SAT)
+    pc = sat_margins  # front(SAT, C_SAT)
     assert pc.multiloop_output.disk_margin == pytest.approx(mm.disk_margin, rel=1e-9)
     # the second positional argument may still be the skew
     assert front(Lo, 0.5)[0].skew == 0.5

@@ -207,14 +207,18 @@ def _refine(th0: np.ndarray, n: int, x: np.ndarray, y: np.ndarray, w: np.ndarray
     lb[0], ub[0] = -np.inf, np.inf
     th0 = np.clip(th0, lb + 1e-9, ub - 1e-9)
 
+    last: list = [None, None]  # the Jacobian is asked for where the residual just was
+
+    def kernel(th: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if last[0] is None or not np.array_equal(last[0], th):
+            last[:] = th.copy(), logmag_and_jac(th, n, x)
+        return last[1]
+
     def resid(th: np.ndarray) -> np.ndarray:
-        return w * (logmag_and_jac(th, n, x)[0] - y)
+        return w * (kernel(th)[0] - y)
 
-    def jac(th: np.ndarray) -> np.ndarray:
-        return w[:, None] * logmag_and_jac(th, n, x)[1]
-
-    sol = least_squares(resid, th0, jac=jac, bounds=(lb, ub), method="trf", max_nfev=200,
-                        x_scale=1.0)  # fmt: skip
+    sol = least_squares(resid, th0, jac=lambda th: w[:, None] * kernel(th)[1], bounds=(lb, ub),
+                        method="trf", max_nfev=200, x_scale=1.0)  # fmt: skip
     return sol.x
 
 

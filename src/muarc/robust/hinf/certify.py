@@ -171,15 +171,27 @@ def sigma_max_refined(a, b, c, d, w: float) -> float:
     x = np.linalg.solve(mat, b.astype(complex))
     # row (i, k) of the stacked products: entry i of column k (i major)
     a_rows, ones = np.repeat(a, m, axis=0), np.ones((n * m, 1))
+    # real and imaginary rows in one Dot2 call (its loop runs over the columns): the
+    # imaginary rows end in a 0 * 0 term, which leaves a Dot2 sum unchanged
+    zero = np.zeros((n * m, 1))
+    lhs = np.vstack(
+        [
+            np.hstack([a_rows, np.full((n * m, 1), w), b.reshape(-1, 1)]),
+            np.hstack([a_rows, np.full((n * m, 1), -w), zero]),
+        ]
+    )
     dx = np.zeros_like(x)
     for _ in range(3):
         # (jwI - A) dx = b - (jwI - A) x = (A xr + w xi + b) + j (A xi - w xr)
         x = x + dx
         xr, xi = x.real, x.imag
-        re = dot2(np.hstack([a_rows, np.full((n * m, 1), w), b.reshape(-1, 1)]),
-                   np.hstack([np.tile(xr.T, (n, 1)), xi.reshape(-1, 1), ones]))  # fmt: skip
-        im = dot2(np.hstack([a_rows, np.full((n * m, 1), -w)]),
-                   np.hstack([np.tile(xi.T, (n, 1)), xr.reshape(-1, 1)]))  # fmt: skip
+        rhs = np.vstack(
+            [
+                np.hstack([np.tile(xr.T, (n, 1)), xi.reshape(-1, 1), ones]),
+                np.hstack([np.tile(xi.T, (n, 1)), xr.reshape(-1, 1), zero]),
+            ]
+        )
+        re, im = np.split(dot2(lhs, rhs), 2)
         dx = np.linalg.solve(mat, (re + 1j * im).reshape(n, m))
     # the last correction is kept apart (x + dx unrounded): C x cancels on such loops, and
     # x rounded to working precision would cost cond eps of the sum
@@ -189,8 +201,12 @@ def sigma_max_refined(a, b, c, d, w: float) -> float:
     def rows(v):
         return np.tile(v.T, (p, 1))
 
-    g_re = dot2(cd, np.hstack([rows(x.real), rows(dx.real), np.ones((p * m, 1))]))
-    g_im = dot2(cd, np.hstack([rows(x.imag), rows(dx.imag), np.zeros((p * m, 1))]))
+    g_re, g_im = np.split(
+        dot2(np.vstack([cd, cd]),
+             np.vstack([np.hstack([rows(x.real), rows(dx.real), np.ones((p * m, 1))]),
+                        np.hstack([rows(x.imag), rows(dx.imag), np.zeros((p * m, 1))])])),
+        2,
+    )  # fmt: skip
     g = g_re + 1j * g_im
     return float(np.linalg.norm(g.reshape(p, m), 2)) if g.size else 0.0
 

@@ -98,6 +98,8 @@ class DGParam:
         self.g_d, self.g_dp = arr(g_d), arr(g_dp)
         self.g_lo, self.g_up, self.g_re, self.g_im = arr(g_lo), arr(g_up), arr(g_re), arr(g_im)
         self.has_g = bool(reals)
+        # no repeated-scalar coordinates: L_l, L_r are diagonal (row / column factors)
+        self.diagonal = self.d_p.size == 0
         self.size = off
         # bounded log-scales keep X well conditioned (the optimum of a repeated real
         # block can lie at a singular X, where the whitening would lose digits):
@@ -165,12 +167,21 @@ class DGParam:
         ``need_grad`` False (a line-search trial): the gradient is None and only the
         eigenvalues of the pencil are computed.
         """
-        Ll, Lr, G = self.unpack(x)
-        LA = ct(Ll) @ A0
+        if self.diagonal:
+            Ll = Lr = None
+            el, ri, G = self._diagonal_factors(x)
+            LA = el[:, :, None] * A0
+        else:
+            Ll, Lr, G = self.unpack(x)
+            LA = ct(Ll) @ A0
         GA = G @ A0
         Aq = ct(LA) @ LA + 1j * (GA - ct(GA))
-        Ri = np.linalg.inv(Lr)
-        H = Ri @ Aq @ ct(Ri)
+        if self.diagonal:
+            H = (ri[:, :, None] * Aq) * ri[:, None, :]
+            Ri = ri
+        else:
+            Ri = np.linalg.inv(Lr)
+            H = Ri @ Aq @ ct(Ri)
         H = 0.5 * (H + ct(H))
         if t is None or not need_grad:
             lam = np.linalg.eigvalsh(H)
@@ -188,9 +199,29 @@ class DGParam:
             return phi, top, None
         return phi, top, self._gradient(A0, x, Ll, Lr, Ri, lam, V, w / s[:, None])
 
+    def _diagonal_factors(self, x: np.ndarray):
+        """(diag L_l, diag L_r⁻¹, G) of a stack x without repeated-scalar coordinates.
+
+        The products with the diagonal L_l and L_r⁻¹ are the row and column factors
+        they apply (the off-diagonal terms are exact zeros): the same numbers as the
+        matrix products of :meth:`unpack`'s matrices, without building them.
+        """
+        N, n, m = x.shape[0], self.n, self.m
+        if self.nl:
+            el = np.exp(0.5 * (x[:, : self.nl] @ self.Pm))
+            ri = 1.0 / np.exp(0.5 * (x[:, : self.nl] @ self.Qm))
+        else:
+            el, ri = np.ones((N, n)), np.ones((N, m))
+        G = x @ self._Kg if self.has_g else np.zeros((N, m * n), complex)
+        return el, ri, G.reshape(N, m, n)
+
     def _gradient(self, A0, x, Ll, Lr, Ri, lam, V, p) -> np.ndarray:
-        """∂(log-sum-exp)/∂x from the eigenvectors V and the softmax weights p."""
-        RV = ct(Ri) @ V  # the X_r-normalised eigenvectors
+        """∂(log-sum-exp)/∂x from the eigenvectors V and the softmax weights p.
+
+        ``Ri`` is L_r⁻¹, or the diagonal of it (N, m) when the scalings are diagonal.
+        """
+        # the X_r-normalised eigenvectors
+        RV = Ri[:, :, None] * V if self.diagonal else ct(Ri) @ V
         Wh = (RV * p[:, None, :]) @ ct(RV)
         Wl = (RV * (p * lam)[:, None, :]) @ ct(RV)
         N = x.shape[0]

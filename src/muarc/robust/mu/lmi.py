@@ -33,50 +33,66 @@ def _cvxpy():
     return cp
 
 
-def _feasible(cp, M: np.ndarray, bs: BlockStructure, beta: float, solver: str | None) -> bool:
-    n, m = M.shape
-    Dl = cp.Variable((n, n), hermitian=True)
-    Dr = cp.Variable((m, m), hermitian=True)
-    cons = []
-    Gfull = None
-    for b, so, si in zip(bs.blocks, bs.out_slices, bs.in_slices, strict=True):
-        if b.is_scalar:
-            cons.append(Dl[so, so] == Dr[si, si])
-    # zero the off-block entries of D_l, D_r; scalar multiples of I on full blocks
-    for i, (b, so, si) in enumerate(zip(bs.blocks, bs.out_slices, bs.in_slices, strict=True)):
-        for j, (so2, si2) in enumerate(zip(bs.out_slices, bs.in_slices, strict=True)):
-            if i != j:
-                cons.append(Dl[so, so2] == 0)
-                cons.append(Dr[si, si2] == 0)
-        if not b.is_scalar:
-            dvar = cp.Variable()
-            cons.append(Dl[so, so] == dvar * np.eye(b.cols))
-            cons.append(Dr[si, si] == dvar * np.eye(b.rows))
-    if bs.has_real:
-        Gs = []
-        Gfull_parts = []
-        for b in bs.blocks:
-            if b.is_real:
-                Gi = cp.Variable((b.rows, b.rows), hermitian=True)
-                Gs.append(Gi)
-                Gfull_parts.append(Gi)
-            else:
-                Gfull_parts.append(np.zeros((b.rows, b.cols)))
-        Gfull = cp.bmat(
+def _block_diag(cp, parts: list) -> object:
+    """Block-diagonal cvxpy expression of ``parts`` (variables or numpy arrays)."""
+    shapes = [p.shape for p in parts]
+    return cp.bmat(
+        [
             [
-                [
-                    Gfull_parts[i] if i == j else np.zeros((bi.rows, bj.cols))
-                    for j, bj in enumerate(bs.blocks)
-                ]
-                for i, bi in enumerate(bs.blocks)
+                parts[i] if i == j else np.zeros((shapes[i][0], shapes[j][1]))
+                for j in range(len(parts))
             ]
-        )
-    lhs = M.conj().T @ Dl @ M - beta**2 * Dr
-    if Gfull is not None:
+            for i in range(len(parts))
+        ]
+    )
+
+
+#: compiled problems of the last few (M, structure, solver): the bisection and a
+#: bracketing pair of lmi_feasible calls change only β, a cvxpy parameter, so cvxpy's
+#: compilation (most of the cost of a solve of these small LMIs) runs once per M
+_COMPILED: dict = {}
+_COMPILED_MAX = 4
+
+
+def _compiled(cp, M: np.ndarray, bs: BlockStructure, solver: str | None):
+    """(problem, β² parameter) of the D,G LMI of M, built once per (M, structure, solver)."""
+    key = (M.shape, M.tobytes(), tuple(map(tuple, bs.to_matlab())), solver)
+    if key in _COMPILED:
+        return _COMPILED[key]
+    M = M.copy()  # the problem keeps its data: a caller's later change must not reach it
+    # D_l, D_r and G built block-diagonal from one variable per block: the structure
+    # holds by construction (two matrix constraints, no equality constraints)
+    dl_parts, dr_parts, g_parts = [], [], []
+    for b in bs.blocks:
+        if b.is_scalar:
+            X = cp.Variable((b.rows, b.rows), hermitian=True)
+            dl_parts.append(X)
+            dr_parts.append(X)
+        else:
+            d = cp.Variable()
+            dl_parts.append(d * np.eye(b.cols))
+            dr_parts.append(d * np.eye(b.rows))
+        if b.is_real:
+            g_parts.append(cp.Variable((b.rows, b.rows), hermitian=True))
+        else:
+            g_parts.append(np.zeros((b.rows, b.cols)))
+    Dl, Dr = _block_diag(cp, dl_parts), _block_diag(cp, dr_parts)
+    beta2 = cp.Parameter(nonneg=True)
+    lhs = M.conj().T @ Dl @ M - beta2 * Dr
+    if bs.has_real:
+        Gfull = _block_diag(cp, g_parts)
         lhs = lhs + 1j * (Gfull @ M - M.conj().T @ Gfull.H)
     lhs = (lhs + lhs.H) / 2
-    cons += [Dl >> np.eye(n), lhs << 0]
-    prob = cp.Problem(cp.Minimize(0), cons)
+    prob = cp.Problem(cp.Minimize(0), [Dl >> np.eye(M.shape[0]), lhs << 0])
+    if len(_COMPILED) >= _COMPILED_MAX:
+        _COMPILED.pop(next(iter(_COMPILED)))
+    _COMPILED[key] = prob, beta2
+    return prob, beta2
+
+
+def _feasible(cp, M: np.ndarray, bs: BlockStructure, beta: float, solver: str | None) -> bool:
+    prob, beta2 = _compiled(cp, M, bs, solver)
+    beta2.value = beta**2
     try:
         prob.solve(solver=solver)
     except Exception:  # solver failure counts as infeasible at this β

@@ -143,6 +143,27 @@ class _Param:
                         self.entries.append((i, "re", j, col))
                         self.entries.append((i, "im", j, col))
         self.size = len(self.entries)
+        # without repeated scalars D_l, D_r are diagonal: (θ column, block) of each log-scale
+        self.diagonal = not bs.has_repeated_scalar
+        self._s_cols = [k for k, e in enumerate(self.entries) if e[1] == "s"]
+        self._s_blocks = [e[0] for e in self.entries if e[1] == "s"]
+        self._out_index, self._in_index = bs.out_index, bs.in_index
+
+    def scaled(self, M: np.ndarray, th: np.ndarray) -> np.ndarray:
+        """D_l M D_r⁻¹ for a stack M (nw, n, m).
+
+        Diagonal scalings are applied as row and column factors: the same products as
+        the matrix products with the diagonal D_l and D_r⁻¹ (the off-diagonal terms are
+        exact zeros), without building the matrices.
+        """
+        if not self.diagonal:
+            Dl, _, Dri, _ = self.matrices(th)
+            return Dl @ M @ Dri
+        e = np.ones((th.shape[0], self.bs.nblocks))
+        e[:, self._s_blocks] = np.exp(th[:, self._s_cols])
+        left = e[:, self._out_index]
+        right = 1.0 / e[:, self._in_index]
+        return (left[:, :, None] * M) * right[:, None, :]
 
     def initial(self, s0: np.ndarray) -> np.ndarray:
         th = np.zeros((s0.shape[0], self.size))
@@ -216,7 +237,8 @@ class _Param:
         """
         bs = self.bs
         g = np.zeros_like(th)
-        mats = self.block_mats(th)
+        # the log-scale entries need only traces: the block matrices only for L_i
+        mats = None if self.diagonal else self.block_mats(th)
         R_cache: dict[int, np.ndarray] = {}
         for k, (i, kind, r, c) in enumerate(self.entries):
             so, si = bs.out_slices[i], bs.in_slices[i]
@@ -434,8 +456,7 @@ def _two_block_bound(
 def _smooth_eval(
     M: np.ndarray, par: _Param, th: np.ndarray, p: float, need_grad: bool
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    Dl, _, Dri, _ = par.matrices(th)
-    A = Dl @ M @ Dri
+    A = par.scaled(M, th)
     if not need_grad:
         sv = np.linalg.svd(A, compute_uv=False)
         U = Vh = None
