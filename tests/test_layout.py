@@ -1,7 +1,7 @@
 """The layout of the house held against the code: which room may import which.
 
 A room is a top-level package or module of ``muarc``, or a subpackage of ``robust``
-and ``uncertain`` (``robust.mu``, ``uncertain.models``, ...). ``ALLOWED`` is the
+(``robust.mu``, ``robust.uncertain.models``, ...). ``ALLOWED`` is the
 drawing in docs/layout.md; an import the drawing does not have fails here, naming
 the file, so a new arrow is a decision, not an accident.
 """
@@ -30,31 +30,32 @@ ALLOWED = {
     "robust.margins": {"robust", "robust.mu"},
     "robust.tuning": {"robust", "robust.hinf"},
     "robust.dk": {"robust", "robust.mu", "robust.hinf", "robust.tuning"},
-    # the face re-exports every room's names (and fetches the uncertain names lazily)
+    # the face re-exports every room's names (the uncertain ones when first asked for)
     "robust": {
         "robust.mu",
         "robust.hinf",
         "robust.margins",
         "robust.tuning",
         "robust.dk",
-        "uncertain",
+        "robust.uncertain",
     },
-    "uncertain.models": {"robust", "uncertain"},
-    "uncertain.analysis": {
+    "robust.uncertain.models": {"robust", "robust.uncertain"},
+    "robust.uncertain.analysis": {
         "robust",
         "robust.mu",
         "robust.margins",
-        "uncertain",
-        "uncertain.models",
+        "robust.uncertain",
+        "robust.uncertain.models",
     },
-    "uncertain": {
+    "robust.uncertain": {
         "robust",
         "robust.mu",
         "robust.dk",
-        "uncertain.models",
-        "uncertain.analysis",
-        "ident",
+        "robust.uncertain.models",
+        "robust.uncertain.analysis",
     },
+    # the public face of the uncertain models and of ident's ucover
+    "uncertain": {"robust.uncertain", "ident"},
     "plant": set(),
     "adaptive": set(),
     "controllers": {"adaptive"},
@@ -62,7 +63,16 @@ ALLOWED = {
     "output_guards": set(),
     "outputs": {"output_guards", "muarc"},
     "io": {"controllers", "outputs", "muarc"},
-    "ident": {"controllers", "io", "plant", "robust", "sim"},
+    # ucover builds uncertain models from the fitted weights
+    "ident": {
+        "controllers",
+        "io",
+        "plant",
+        "robust",
+        "robust.uncertain",
+        "robust.uncertain.models",
+        "sim",
+    },
     "report": set(),
     "campaign": {"output_guards", "outputs", "report"},
     "design": {
@@ -82,16 +92,16 @@ TOOLBOX = set(ALLOWED) - {"__init__"}
 
 
 def _room(module: str) -> str:
+    """The room of ``module``: its top-level package, or the deepest subpackage of
+    ``robust`` that holds it (``robust.mu``, ``robust.uncertain.models``, ...)."""
     parts = module.split(".")
     if len(parts) < 2:
         return "muarc"
-    if (
-        parts[1] in ("robust", "uncertain")
-        and len(parts) > 3
-        and (PKG / parts[1] / parts[2]).is_dir()
-    ):
-        return ".".join(parts[1:3])
-    return parts[1]
+    depth = 2
+    if parts[1] == "robust":
+        while len(parts) > depth + 1 and (PKG.joinpath(*parts[1 : depth + 1])).is_dir():
+            depth += 1
+    return ".".join(parts[1:depth])
 
 
 def _arrows():

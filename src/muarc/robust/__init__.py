@@ -8,7 +8,7 @@ musyn            mu-synthesis by D-K iteration (returns the best iterate)
 robust_report    mu_RS / mu_NP / mu_RP of a closed loop
 diskmargin       disk-based gain/phase margins (SISO, loop-at-a-time, multiloop, (P, C))
 ureal, ultidyn, uss, usample, lftdata, robstab, wcgain, ...
-                 uncertain models, re-exported lazily from muarc.uncertain
+                 uncertain models (the room muarc.robust.uncertain, loaded when first used)
 reduce_controller  controller order reduction with closed-loop re-check
 musyn_rs_target  performance-scale search for a robust-stability margin target
 """
@@ -100,9 +100,9 @@ __all__ = [
     "upper_lft",
 ]
 
-# the uncertain-model names are part of this face's published interface; muarc.uncertain
-# is built on muarc.robust, so the face fetches them only when one is asked for and no
-# module of muarc.robust imports muarc.uncertain
+# the uncertain-model names are part of this face's published interface; they live in the
+# robust.uncertain room, which is built on the others, so they are imported when first
+# asked for (a user of mussv or hinfsyn alone does not load the uncertain models)
 _UNCERTAIN_NAMES = (
     "feedback",
     "interconnect",
@@ -121,9 +121,9 @@ _UNCERTAIN_NAMES = (
 
 def __getattr__(name: str):
     if name in _UNCERTAIN_NAMES:
-        import muarc.uncertain as _uncertain
+        from muarc.robust import uncertain
 
-        return getattr(_uncertain, name)
+        return getattr(uncertain, name)
     raise AttributeError(f"module 'muarc.robust' has no attribute {name!r}")
 
 

@@ -1,5 +1,9 @@
 """Uncertain models: atoms, uncertain matrices and systems, robustness analysis.
 
+The face of :mod:`muarc.robust.uncertain` (the models and analyses, built on the
+μ engine) and of :func:`muarc.ident.ucover.ucover` (an uncertain model fitted to
+measured responses).
+
 Main entry points
 -----------------
 ureal, ucomplex, ultidyn   uncertain atoms (real/complex parameters, LTI dynamics)
@@ -15,27 +19,43 @@ at_level                   the model at a scaled uncertainty level (MATLAB ULeve
 musyn                      μ-synthesis (D-G-K iteration) on an uncertain plant
 """
 
-from muarc.uncertain.analysis.robgain import RobgainResult, robgain
-from muarc.uncertain.analysis.robstab import RobstabResult, robstab
-from muarc.uncertain.analysis.wccurve import WcgainCurve, wcgain_curve
-from muarc.uncertain.analysis.wcdiskmargin import WcDiskMarginResult, wcdiskmargin
-from muarc.uncertain.analysis.wcgain import WcgainResult, wcgain
-from muarc.uncertain.models.atoms import ucomplex, ultidyn, ureal
-from muarc.uncertain.models.interconnect import interconnect
-from muarc.uncertain.models.levels import at_level
-from muarc.uncertain.models.sampling import lftdata, usample, usubs
-from muarc.uncertain.models.umat import UMat, umat
-from muarc.uncertain.models.uss import USS, feedback, uss
-from muarc.uncertain.musyn_uncertain import MusynUncertainError, UMusynResult, musyn
-from muarc.uncertain.ucover import ucover
+from muarc.ident.ucover import ucover
+from muarc.robust.uncertain import (
+    USS,
+    MusynUncertainError,
+    RobgainResult,
+    RobstabResult,
+    UMat,
+    UMusynResult,
+    WcDiskMarginResult,
+    WcgainCurve,
+    WcgainResult,
+    at_level,
+    feedback,
+    interconnect,
+    lftdata,
+    musyn,
+    robgain,
+    robstab,
+    ucomplex,
+    ultidyn,
+    umat,
+    ureal,
+    usample,
+    uss,
+    usubs,
+    wcdiskmargin,
+    wcgain,
+    wcgain_curve,
+)
 
 __all__ = [
     "MusynUncertainError",
-    "UMusynResult",
-    "USS",
     "RobgainResult",
     "RobstabResult",
     "UMat",
+    "UMusynResult",
+    "USS",
     "WcDiskMarginResult",
     "WcgainCurve",
     "WcgainResult",

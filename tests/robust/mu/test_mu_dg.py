@@ -14,9 +14,9 @@ from muarc.robust.mu.dg_coords import DGParam
 from muarc.robust.mu.dg_gstep import g_step_bound
 from muarc.robust.mu.safe import safe_upper
 from muarc.robust.mu.sweep import MuProblem
-from muarc.uncertain.analysis.destabilize import LoopModel
-from muarc.uncertain.models.lft import freqresp
-from tests.uncertain.analysis.test_robstab import ee5235_example4, q1q2_loop
+from muarc.robust.uncertain.analysis.destabilize import LoopModel
+from muarc.robust.uncertain.models.lft import freqresp
+from tests.robust.uncertain.analysis.test_robstab import ee5235_example4, q1q2_loop
 
 
 @pytest.mark.parametrize("blk", [[[-1, 0], [-2, 0]], [[-2, 0], [1, 1], [2, 0], [-3, 0], [2, 3]]])

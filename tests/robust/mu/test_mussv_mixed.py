@@ -189,7 +189,7 @@ def test_lower_bound_is_its_own_certificate_not_a_copy_of_the_upper():
     # for this matrix, the q1, q2 loop at its crossing frequency): the lower bound is
     # 1/‖Δ‖ of a structured Δ with I − MΔ singular, whatever the upper bound says
     from tests.robust.mu.test_mu_dg import _m11
-    from tests.uncertain.analysis.test_robstab import q1q2_loop
+    from tests.robust.uncertain.analysis.test_robstab import q1q2_loop
 
     M = _m11(q1q2_loop(), 2.258317877494469)[0]
     r = mussv(M, [[-1, 0], [-2, 0]], rng=np.random.default_rng(0))

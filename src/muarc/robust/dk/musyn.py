@@ -191,9 +191,9 @@ def _check_d_order(d_order, nblocks: int, n_omega: int):
 
 
 def _check_uncertain(P, blk) -> None:
-    """An uncertain model goes to :func:`muarc.uncertain.musyn` (robust never imports it)."""
+    """An uncertain model goes to :func:`muarc.uncertain.musyn` (built on this driver)."""
     mod = type(P).__module__ or ""
-    if mod.startswith("muarc.uncertain"):
+    if mod.startswith("muarc.robust.uncertain."):
         raise RobustTypeError(
             f"P is an uncertain model ({type(P).__name__}): use muarc.uncertain.musyn(P, nmeas, "
             "ncont, ...) (D-G-K iteration; its blocks come from the model"

@@ -33,6 +33,7 @@ import numpy as np
 
 from muarc.robust.mu.mussv import mussv
 from muarc.robust.reduction import reduce_controller
+from muarc.robust.uncertain.errors import UncertainError
 from muarc.studies.chen2013 import paper
 from muarc.studies.chen2013.generalized_plant import (
     UNIT_SCALE,
@@ -40,7 +41,6 @@ from muarc.studies.chen2013.generalized_plant import (
     paper_weights,
 )
 from muarc.uncertain import interconnect, lftdata, musyn, robstab, ultidyn, ureal, uss
-from muarc.uncertain.errors import UncertainError
 
 __all__ = [
     "REAL_RANGES",
