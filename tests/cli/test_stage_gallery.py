@@ -25,7 +25,7 @@ from muarc.io import load_model
 from tests.stage_gallery import PID_BANDWIDTH_HZ, designed, physics
 
 # 10-20 s of CPU a stage (identification's structure search and the rho search of the design,
-# built once per session and shared with the identify and analyze tests; simulate's figures);
+# built once per session and shared with the identify and analyze tests);
 # what it checks that the unit tests cannot: the four verbs chained on files, defaults only,
 # judged on the true plant
 pytestmark = pytest.mark.slow
@@ -49,8 +49,9 @@ def chain(request, tmp_path_factory):
     d = tmp_path_factory.mktemp(st.name)
     for f in ("model.json", "K.json"):
         shutil.copy2(shared / f, d / f)
+    # the test reads metrics.json only (figures: tests/cli/test_simulate_model.py)
     _run("simulate", str(d / "K.json"), "--model", str(d / "model.json"), "--out",
-         str(d / "sim"), "--quiet")  # fmt: skip
+         str(d / "sim"), "--quiet", "--no-figures")  # fmt: skip
     _run("export", str(d / "K.json"), "--c", str(d / "c"), "--quiet")
     return st, d
 
