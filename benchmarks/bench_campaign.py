@@ -56,6 +56,7 @@ from muarc.plant import twin as _twin
 from muarc.plant.twin import DigitalTwin
 from muarc.sim import loop as _loop
 from muarc.studies.chen2013 import run_paper_case
+from muarc.studies.chen2013.campaigns import paper_case
 from muarc.studies.chen2013.monte_carlo import DEFAULT_SPREAD
 from muarc.studies.chen2013.twin import TWIN_PARAMETERS
 
@@ -119,7 +120,7 @@ def bare_loop(runs: range, duration: float, K) -> float:
 
 def _bare_part(runs: range, duration: float) -> float:
     """The bare loop in a pool process (the K is built there once)."""
-    return bare_loop(runs, duration, camp._feedback("paper"))
+    return bare_loop(runs, duration, paper_case._feedback("paper"))
 
 
 def _serial_way(engine: bool, start: int, stop: int, dur: float, chunk: int, out: Path):

@@ -74,3 +74,28 @@ def test_campaign_file_with_a_module_reference_imports_nothing(tmp_path, monkeyp
     with pytest.raises(CampaignSpecError, match=r"case: unknown case 'evilmod:X' \(registered"):
         load_spec(f)
     assert not marker.exists()
+
+
+def test_a_case_registered_by_reference_is_imported_on_its_look_up_only(tmp_path, monkeypatch):
+    """The provider, not the campaign file, names the module of a case registered by
+    reference: listing the cases or looking up another one imports nothing."""
+    from muarc.campaign.registry import register_case_reference
+    from muarc.errors import MuarcInputError, MuarcTypeError
+
+    marker = _evil_module(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    register_case_reference("by-reference", "evilmod:X")
+    try:
+        assert "by-reference" in known_cases() and get_case("toy").name == "toy"
+        assert not marker.exists() and "evilmod" not in sys.modules
+        # the module's attribute must be the case of that name (here the toy's)
+        with pytest.raises(MuarcTypeError, match="evilmod:X should be the Case 'by-reference'"):
+            get_case("by-reference")
+        assert marker.exists()
+    finally:
+        sys.modules.pop("evilmod", None)
+        from muarc.campaign import registry
+
+        registry._REFERENCES.pop("by-reference", None)
+    with pytest.raises(MuarcInputError, match="expects a name and 'module:attribute'"):
+        register_case_reference("by-reference", "evilmod")

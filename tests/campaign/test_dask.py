@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
 
 import numpy as np
 import pytest
@@ -53,7 +54,23 @@ def test_killed_worker_loses_nothing_and_results_match_serial(cluster, serial_20
         client.close()
 
 
-@pytest.mark.slow  # the workers import python-control and scipy (~4 s of CPU each)
+#: modules a worker running the paper case does not need (it imports the twin, the
+#: controllers and the simulator of the study, not its design or identification)
+_UNUSED_BY_THE_PAPER_CASE = (
+    "muarc.design",
+    "muarc.ident",
+    "muarc.robust",
+    "muarc.studies.chen2013.design",
+    "muarc.studies.chen2013.generalized_plant",
+    "muarc.studies.chen2013.identification",
+)
+
+
+def _imported(names):
+    return [m for m in names if m in sys.modules]
+
+
+@pytest.mark.slow  # the workers import python-control and scipy (~2.5 s of CPU each)
 def test_paper_case_on_two_workers_equals_serial(cluster, tmp_path):
     import muarc.studies.chen2013.campaigns  # noqa: F401
     from muarc.campaign import parse_spec
@@ -86,6 +103,14 @@ def test_paper_case_on_two_workers_equals_serial(cluster, tmp_path):
     ta, tb = read_results(tmp_path / "a"), read_results(tmp_path / "b")
     assert_same_results(ta, tb)
     assert np.all(np.isfinite(ta.column("eM").to_numpy()))
+    from distributed import Client
+
+    with Client(cluster, set_as_default=False) as client:
+        ran = "muarc.studies.chen2013.cases"
+        imported = client.run(_imported, (*_UNUSED_BY_THE_PAPER_CASE, ran))
+    # a worker that got no run imported nothing of the study
+    assert all(got in ([ran], []) for got in imported.values()), imported
+    assert [ran] in imported.values(), imported
 
 
 def test_scheduler_file_connects_to_the_cluster(cluster, tmp_path, capsys):

@@ -1,8 +1,10 @@
-"""The ``muarc`` parser and ``muarc info`` import no numerical stack.
+"""The ``muarc`` parser and ``muarc info`` import no numerical stack; the discovery of
+campaign plug-ins imports no study and no python-control.
 
 Every verb module is imported to build the parser, so one heavy import at module
 level (or in a ``register``) makes ``muarc --help`` and every verb pay for
-python-control, matplotlib and scipy.signal (seconds on a loaded machine).
+python-control, matplotlib and scipy.signal (seconds on a loaded machine).  Every
+``muarc campaign`` process discovers the plug-ins, whichever case it runs.
 """
 
 from __future__ import annotations
@@ -16,11 +18,10 @@ import pytest
 HEAVY = ("numpy", "scipy", "control", "matplotlib", "numba", "distributed", "pyarrow")
 
 
-def _imported_after(code: str) -> list[str]:
-    """The HEAVY packages imported once ``code`` ran in a fresh interpreter."""
-    probe = (
-        f"{code}\nimport json, sys\nprint(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))"
-    )
+def _imported_after(code: str, modules: tuple[str, ...] = HEAVY) -> list[str]:
+    """The ``modules`` imported once ``code`` ran in a fresh interpreter."""
+    found = f"[m for m in {modules!r} if m in sys.modules]"
+    probe = f"{code}\nimport json, sys\nprint(json.dumps({found}))"
     out = subprocess.run(
         [sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True
     )
@@ -48,3 +49,18 @@ def test_info_imports_neither_control_nor_matplotlib():
     )
     got = _imported_after(code)
     assert "control" not in got and "matplotlib" not in got, got
+
+
+def test_plug_in_discovery_imports_no_study_and_no_control():
+    """What ``muarc campaign`` imports before it knows its case: the entry points and the
+    ``campaigns`` module of every study register names; a case's module waits for its
+    look-up."""
+    code = (
+        "from muarc.cli.campaign import load_studies\nload_studies()\n"
+        "from muarc.campaign import known_cases\nassert 'paper' in known_cases()"
+    )
+    study = ("muarc.studies.chen2013.campaigns.paper_case", "muarc.studies.chen2013.paper")
+    light = ("control", "matplotlib", "scipy", "numba", "distributed", "pyarrow")
+    assert _imported_after(code, (*light, *study, "muarc.studies.chen2013.campaigns")) == [
+        "muarc.studies.chen2013.campaigns"
+    ]

@@ -43,6 +43,7 @@ from muarc.campaign.registry import (
     load_providers,
     register_campaigns,
     register_case,
+    register_case_reference,
     shipped_campaigns,
 )
 from muarc.campaign.runner import CampaignResult, run_batch, run_campaign
@@ -66,6 +67,7 @@ __all__ = [
     "read_results",
     "register_campaigns",
     "register_case",
+    "register_case_reference",
     "run_batch",
     "run_campaign",
     "shipped_campaigns",

@@ -144,18 +144,22 @@ def _users_malloc() -> set[str]:
     ``os.environ``) and Dask's ``MALLOC_TRIM_THRESHOLD_`` default (its nanny writes
     it there when a default cluster starts).
     """
-    try:
-        import dask
 
-        dask_trim = dask.config.get(f"distributed.nanny.pre-spawn-environ.{_TRIM}", None)
-    except ImportError:
-        dask_trim = None
+    def dask_trim() -> str | None:
+        # Dask is imported only when a trim threshold not muarc's is set
+        try:
+            import dask
+        except ImportError:
+            return None
+        value = dask.config.get(f"distributed.nanny.pre-spawn-environ.{_TRIM}", None)
+        return None if value is None else str(value)
+
     return {
         k
         for k in _MALLOC_TUNABLES
         if (v := os.environ.get(k)) is not None
         and v != WORKER_MALLOC.get(k)
-        and not (k == _TRIM and dask_trim is not None and v == str(dask_trim))
+        and not (k == _TRIM and v == dask_trim())
     }
 
 
@@ -418,12 +422,12 @@ def open_executor(
         from muarc.errors import MuarcInputError
 
         raise MuarcInputError(f"workers must be an integer >= 1, got {workers!r}")
-    distributed = _import_distributed()
     if scheduler is not None:
         if workers is not None:
             from muarc.errors import MuarcInputError
 
             raise MuarcInputError("give either --workers or --scheduler, not both")
+        distributed = _import_distributed()
         if distributed is None:
             raise SchedulerError(
                 "--scheduler needs dask.distributed, which is not installed: "
@@ -444,6 +448,7 @@ def open_executor(
     n = default_workers() if workers is None else workers
     if n == 1:
         return SerialExecutor("1 worker")
+    distributed = _import_distributed()  # here: a serial campaign need not import Dask
     if distributed is None:
         print(
             "muarc campaign: dask.distributed is not installed (pip install 'muarc[dask]'): "

@@ -7,7 +7,11 @@ with :func:`register_case`; a campaign file names the case (``case =
 installed packages list that module under the entry-point group
 ``muarc.campaigns`` (``[project.entry-points."muarc.campaigns"]`` in
 ``pyproject.toml``), and :func:`load_providers` imports every one of them
-(a program may also call :func:`register_case` itself).
+(a program may also call :func:`register_case` itself).  A provider whose
+case needs heavy imports registers it by reference with
+:func:`register_case_reference` instead: the module defining the case is
+imported when the case is first looked up, so discovering the plug-ins costs
+a process running another case nothing.
 
 A campaign file only *names* a registered case: a name is looked up, never
 imported, so reading a campaign file runs no code it names (a value such as
@@ -44,6 +48,7 @@ __all__ = [
     "load_providers",
     "register_campaigns",
     "register_case",
+    "register_case_reference",
     "shipped_campaigns",
 ]
 
@@ -126,6 +131,7 @@ class Case:
 
 
 _CASES: dict[str, Case] = {}
+_REFERENCES: dict[str, str] = {}  # name -> "module:attribute" of a case not imported yet
 _CAMPAIGN_DIRS: list[Path] = []
 _PROVIDERS_LOADED = False
 
@@ -151,8 +157,60 @@ def register_case(case: Case) -> Case:
     """
     if not isinstance(case, Case):
         raise MuarcTypeError(f"register_case expects a Case, got {type(case).__name__}")
+    _REFERENCES.pop(case.name, None)
     _CASES[case.name] = case
     return case
+
+
+def register_case_reference(name: str, reference: str) -> None:
+    """Register ``name`` as the :class:`Case` at ``reference``, imported on first look-up.
+
+    The provider names the module itself (a campaign file still only names a
+    case), so the look-up imports no code a campaign file chose.  Until then
+    :func:`known_cases` lists ``name`` and nothing is imported; a later
+    :func:`register_case` of the same name replaces the reference.
+
+    Parameters
+    ----------
+    name : str
+        Name used by campaign files (``case = NAME``).
+    reference : str
+        ``"package.module:ATTRIBUTE"``, a module-level :class:`Case` named ``name``.
+
+    Examples
+    --------
+    A provider module (here built in memory) defines the case; only its name is registered:
+
+    >>> import sys, types
+    >>> from muarc.campaign.registry import Case, get_case, known_cases, register_case_reference
+    >>> provider = sys.modules["doc_provider"] = types.ModuleType("doc_provider")
+    >>> provider.CASE = Case("doc-ref", lambda s, p, seed: {"y": 1.0}, settings={},
+    ...                      metrics=("y",))
+    >>> register_case_reference("doc-ref", "doc_provider:CASE")
+    >>> "doc-ref" in known_cases(), get_case("doc-ref").metrics
+    (True, ('y',))
+    """
+    module, sep, attribute = reference.partition(":") if isinstance(reference, str) else ("",) * 3
+    if not (isinstance(name, str) and name and sep and module and attribute):
+        raise MuarcInputError(
+            f"register_case_reference expects a name and 'module:attribute', got "
+            f"{name!r}, {reference!r}"
+        )
+    _CASES.pop(name, None)
+    _REFERENCES[name] = reference
+
+
+def _resolve(name: str) -> None:
+    """Import the case registered by reference as ``name`` (it replaces the reference)."""
+    import importlib
+
+    module, _, attribute = _REFERENCES[name].partition(":")
+    case = getattr(importlib.import_module(module), attribute)
+    if not isinstance(case, Case) or case.name != name:
+        raise MuarcTypeError(
+            f"{_REFERENCES[name]} should be the Case {name!r}, got {type(case).__name__}"
+        )
+    register_case(case)
 
 
 def register_campaigns(folder: str | Path) -> None:
@@ -232,8 +290,10 @@ def get_case(name: str) -> Case | None:
     """
     if not isinstance(name, str) or not name:
         return None
-    if name not in _CASES and not _PROVIDERS_LOADED:
+    if name not in _CASES and name not in _REFERENCES and not _PROVIDERS_LOADED:
         load_providers()
+    if name in _REFERENCES:
+        _resolve(name)
     return _CASES.get(name)
 
 
@@ -254,7 +314,7 @@ def known_cases() -> list[str]:
     """
     if not _PROVIDERS_LOADED:
         load_providers()
-    return sorted(_CASES)
+    return sorted({*_CASES, *_REFERENCES})
 
 
 def shipped_campaigns() -> dict[str, Path]:

@@ -23,12 +23,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
-from scipy.optimize import least_squares
 
 from muarc.errors import MuarcInputError
+
+if TYPE_CHECKING:
+    # imported where a model is built: the simulator imports this package for its
+    # StageModel, and python-control (with scipy.signal) takes seconds to import
+    import control as ct
 
 __all__ = [
     "StageParameters",
@@ -162,6 +166,8 @@ def state_space(p: StageParameters) -> ct.StateSpace:
     >>> G.nstates, round(abs(complex(G(10j))) * 1e3, 3)  # |G(j 10 rad/s)| in mm/N
     (4, 16.363)
     """
+    import control as ct
+
     A, b, c_y, _ = mechanics_matrices(p)
     return ct.ss(A, b[:, None], c_y[None, :], [[0.0]])
 
@@ -215,6 +221,7 @@ def closed_form_tf(p: StageParameters) -> ct.TransferFunction:
     --------
     The closed form equals the state-space model when its assumptions hold:
 
+    >>> import control as ct
     >>> p = StageParameters()
     >>> w = [10.0, 300.0, 1000.0]
     >>> H = ct.frequency_response(closed_form_tf(p), w).complex
@@ -227,6 +234,8 @@ def closed_form_tf(p: StageParameters) -> ct.TransferFunction:
         )
     if p.c_alpha != 0.0:
         raise MuarcInputError(f"closed form needs c_alpha == 0, got {p.c_alpha!r}")
+    import control as ct
+
     g1 = ct.tf([1.0], [p.M, p.B1 + p.B2, 0.0])
     g2 = ct.tf(
         [p.J + p.M * p.l1**2, p.B2 * p.l**2, p.K],
@@ -283,6 +292,9 @@ def derive_parameters(
     >>> round(fit.K, 1), round(fit.B2, 3), round(fit.c_alpha, 3)  # N m/rad, N s/m, N m s/rad
     (528.3, 7.0, 0.02)
     """
+    import control as ct
+    from scipy.optimize import least_squares
+
     w = np.logspace(0, np.log10(2000.0), 60) if omega is None else np.asarray(omega, float)
     target = np.asarray(ct.frequency_response(G12, w).complex).reshape(-1)
     if lag is not None:

@@ -31,13 +31,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields, replace
 from functools import cached_property, lru_cache
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 
 from muarc.errors import MuarcError
 from muarc.plant.flexible import StageParameters, mechanics_matrices
 from muarc.plant.stage_model import StageModel
+
+if TYPE_CHECKING:
+    import control as ct  # imported where a model is built (see muarc.plant.flexible)
 
 __all__ = ["DigitalTwin", "LinearPart", "TwinParameterError", "TwinParameters"]
 
@@ -203,6 +206,8 @@ def _force_path_state_space(sections: tuple[Section, ...]) -> ct.StateSpace:
     # python-control series products cost ~0.1 s a twin); callers only read A, B, C, D.
     # cascade of low-order sections: far better conditioned than tf2ss of the
     # product polynomial (coefficients up to 1e26 for an 8th-order G3)
+    import control as ct
+
     out = ct.ss(ct.tf(*sections[0]))
     for num, den in sections[1:]:
         out = ct.series(out, ct.ss(ct.tf(num, den)))
@@ -380,6 +385,8 @@ class DigitalTwin:
             - np.outer(lin.E[:, 0], p.split * slope * lin.c_v)
             - np.outer(lin.E[:, 1], (1 - p.split) * slope * lin.c_v2)
         )
+        import control as ct
+
         return ct.ss(A, lin.b_u[:, None], lin.c_y[None, :], [[0.0]])
 
     def with_params(self, **changes: float | bool) -> DigitalTwin:

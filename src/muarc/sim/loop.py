@@ -37,7 +37,6 @@ from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 
-import control as ct
 import numpy as np
 from scipy.linalg import expm, schur
 
@@ -184,6 +183,10 @@ def _modal_coordinates(A: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     n = A.shape[0]
     if n == 0:
         return A.copy(), np.eye(0), np.zeros((0, 0), dtype=bool)
+    # imported here: python-control (with scipy.signal and matplotlib) takes seconds to
+    # import, which a process importing the simulator without running it need not pay
+    import control as ct
+
     try:
         T, X, blocks = ct.bdschur(A, condmax=1e4)
         T, X = np.asarray(T, float), np.asarray(X, float)

@@ -35,12 +35,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 
 from muarc.plant.stage_model import StageModel
 from muarc.sim.loop import SimulationInputError, SimulationTypeError
+
+if TYPE_CHECKING:
+    # imported where a model is converted: muarc.sim imports this module, so an import
+    # here would load python-control (seconds) with any import of the simulator
+    import control as ct
 
 __all__ = ["LowFrequencyDynamics", "low_frequency_dynamics", "stage_model_from_lti"]
 
@@ -73,6 +78,8 @@ class LowFrequencyDynamics:
 
 
 def _siso_plant(P: object) -> tuple[np.ndarray, ...]:
+    import control as ct
+
     if not isinstance(P, ct.LTI) or isinstance(P, ct.FrequencyResponseData):
         raise SimulationTypeError(
             "P must be a python-control StateSpace or TransferFunction (force -> position in m), "
@@ -151,6 +158,8 @@ def _pade_block(delay_s: float, omega_max: float) -> tuple[np.ndarray, ...]:
     if delay_s == 0.0:
         return np.zeros((0, 0)), np.zeros(0), np.zeros(0), 1.0
     # imported here: muarc.ident and muarc.controllers import muarc.sim at module level
+    import control as ct
+
     from muarc.controllers.realization import cascade_realization
     from muarc.robust.delay import pade_order
 

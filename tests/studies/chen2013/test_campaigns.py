@@ -7,11 +7,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-import muarc.studies.chen2013.campaigns as camp
 from muarc.metrics import tracking_metrics
 from muarc.plant.twin import DigitalTwin
 from muarc.sim.loop import SimulationDivergedError
 from muarc.studies.chen2013 import run_paper_case
+from muarc.studies.chen2013.campaigns import paper_case as camp
 from muarc.studies.chen2013.twin import TWIN_PARAMETERS
 
 _SHORT = {"speed": "high", "duration": 1.0, "final_window": 0.5, "start_dwell": 0.1}

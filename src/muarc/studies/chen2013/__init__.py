@@ -16,6 +16,10 @@ design             the μ design of section 4 (ρ search, D-K, reduction, checks
 reproduce          the whole study and its report (`muarc reproduce`)
 monte_carlo        a paper case over random twin parameters
 
+The public names below are imported from their module on first access (a
+module ``__getattr__``), so importing one module of the study does not
+import the others.
+
 Examples
 --------
 >>> from muarc.studies.chen2013 import transfer_functions
@@ -23,33 +27,42 @@ Examples
 ['G1', 'G2', 'G3', 'K', 'P']
 """
 
-from muarc.studies.chen2013.cases import PAPER_DURATION, paper_trajectory, run_paper_case
-from muarc.studies.chen2013.controllers import C1_ESTIMATOR, c1_controller, c2_controller
-from muarc.studies.chen2013.generalized_plant import (
-    controller_from_metres,
-    controller_to_metres,
-    paper_blk,
-    paper_generalized_plant,
-)
-from muarc.studies.chen2013.identification import TwinIdentification, identify_twin
-from muarc.studies.chen2013.paper import transfer_functions
-from muarc.studies.chen2013.twin import TWIN_PARAMETERS, default_twin, twin_parameters
+from __future__ import annotations
 
-__all__ = [
-    "C1_ESTIMATOR",
-    "PAPER_DURATION",
-    "TWIN_PARAMETERS",
-    "TwinIdentification",
-    "c1_controller",
-    "c2_controller",
-    "controller_from_metres",
-    "controller_to_metres",
-    "default_twin",
-    "identify_twin",
-    "paper_blk",
-    "paper_generalized_plant",
-    "paper_trajectory",
-    "run_paper_case",
-    "transfer_functions",
-    "twin_parameters",
-]
+import importlib
+
+#: the module of each public name, imported on first access (a module ``__getattr__``):
+#: a process that imports one module of the study (the campaign plug-in, the twin)
+#: does not pay for the others (python-control, the μ design, identification)
+_HOMES = {
+    "C1_ESTIMATOR": "controllers",
+    "PAPER_DURATION": "cases",
+    "TWIN_PARAMETERS": "twin",
+    "TwinIdentification": "identification",
+    "c1_controller": "controllers",
+    "c2_controller": "controllers",
+    "controller_from_metres": "generalized_plant",
+    "controller_to_metres": "generalized_plant",
+    "default_twin": "twin",
+    "identify_twin": "identification",
+    "paper_blk": "generalized_plant",
+    "paper_generalized_plant": "generalized_plant",
+    "paper_trajectory": "cases",
+    "run_paper_case": "cases",
+    "transfer_functions": "paper",
+    "twin_parameters": "twin",
+}
+
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name: str):
+    if name in _HOMES:
+        value = getattr(importlib.import_module(f"{__name__}.{_HOMES[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
