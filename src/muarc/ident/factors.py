@@ -14,6 +14,7 @@ import control as ct
 import numpy as np
 from scipy.optimize import least_squares
 
+from muarc.ident._lsq import _memo_last
 from muarc.ident.errors import FitError
 
 __all__ = ["FactorSpec", "fit_percent", "refine_factors"]
@@ -192,8 +193,11 @@ class _Factor:
             d = 1.0 / (q * q + b * q + c)
             cols += [-b * q * d, -c * d + (1.0 if dc else 0.0)]
         if not dc:
-            cols.append(np.full(s.shape, 1.0 / x[-1], complex))
-        return np.column_stack([np.broadcast_to(c, s.shape) for c in cols])
+            cols.append(1.0 / x[-1])
+        J = np.empty((s.size, len(cols)), complex)
+        for k, c in enumerate(cols):
+            J[:, k] = c
+        return J
 
     def zpk(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """Zeros, poles (rad/s) and gain of ``K prod (s - z) / prod (s - p)``."""
@@ -264,6 +268,7 @@ def refine_factors(
     sizes = [f.n_params for f in factors]
     pairs = list(itertools.pairwise(np.cumsum([0, *sizes])))
 
+    @_memo_last  # the residual's value, reused by the Jacobian at the same point
     def model(x: np.ndarray) -> np.ndarray:
         val = kn.copy()
         for f, (a, b) in zip(factors, pairs, strict=True):

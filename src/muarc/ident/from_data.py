@@ -158,7 +158,7 @@ def identify_from_data(
     >>> res = identify_from_data(ct.frd(P, w), lag=False, high_orders=None, weight=False)
     >>> round(res.stage.M_fd, 3), round(res.fit_percent, 1)
     (0.5, 100.0)
-    >>> res = identify_from_data(ct.frd(P, w), structure="modal", weight=False)
+    >>> res = identify_from_data(ct.frd(P, w), structure="modal", lag=False, weight=False)
     >>> res.choice.chosen.label, round(res.modal.mass, 3), round(res.modal.modes[0].omega, 1)
     ('rigid body + 1 mode', 0.5, 200.0)
     """

@@ -227,8 +227,14 @@ def log_error(G: np.ndarray, H: np.ndarray) -> np.ndarray:
     >>> round(float(e.real[0]), 6), round(float(e.imag[0]), 6)
     (0.09531, 0.1)
     """
+    mag, phase = _log_error_parts(G, H)
+    return mag + 1j * phase
+
+
+def _log_error_parts(G: np.ndarray, H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Real and imaginary parts of :func:`log_error` (the fit's residuals are real)."""
     r = np.asarray(G, complex) / np.asarray(H, complex)
-    return np.log(np.abs(r)) + 1j * np.angle(r)
+    return np.log(np.abs(r)), np.angle(r)
 
 
 def log_density(omega: np.ndarray) -> np.ndarray:
@@ -279,67 +285,73 @@ class _Layout:
     w_hi: float
 
     def unpack(self, th: np.ndarray) -> tuple:
+        """``m, b/m, k/m, modes, p, tau``; ``th`` of shape ``(..., n_params)`` gives arrays."""
         st = self.st
-        m, bm = np.exp(th[0]), np.exp(th[1])
+        m, bm = np.exp(th[..., 0]), np.exp(th[..., 1])
         i = 2
         km = 0.0
         if st.suspended:
-            km = np.exp(2.0 * th[2])
+            km = np.exp(2.0 * th[..., 2])
             i = 3
-        modes = th[i : i + 4 * st.n_modes].reshape(st.n_modes, 4)
+        modes = th[..., i : i + 4 * st.n_modes].reshape((*th.shape[:-1], st.n_modes, 4))
         i += 4 * st.n_modes
-        p = np.exp(th[i]) if st.lag else np.inf
+        p = np.exp(th[..., i]) if st.lag else np.inf
         i += int(st.lag)
-        tau = th[i] / self.w_hi if st.delay else 0.0
+        tau = th[..., i] / self.w_hi if st.delay else 0.0
         return m, bm, km, modes, p, tau
 
     def response(self, th: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """``G(s)``; for a stack of parameter vectors ``(k, n_params)``, one row per vector."""
+        th = np.asarray(th, float)
+        if th.ndim > 1:  # each vector's parameters as a column against the lines
+            th = th[..., None, :]
         m, bm, km, modes, p, tau = self.unpack(th)
         # the s-term of the rigid line's numerator cancels the modes' q_i: relative degree 2
-        S = float(np.sum(modes[:, 3] / np.exp(modes[:, 0]))) if len(modes) else 0.0
+        S = np.sum(modes[..., 3] / np.exp(modes[..., 0]), axis=-1) if self.st.n_modes else 0.0
         g = (1.0 - S * s) / (s * s + bm * s + km)
-        for lw, lz, rho, sig in modes:
+        for j in range(self.st.n_modes):
+            lw, lz, rho, sig = (modes[..., j, k] for k in range(4))
             w, z = np.exp(lw), np.exp(lz)
             g = g + (rho + sig * s / w) / (s * s + 2.0 * z * w * s + w * w)
         g = g / m
-        if np.isfinite(p):
+        if self.st.lag:
             g = g * p / (s + p)
-        return g * np.exp(-s * tau) if tau else g
+        return g * np.exp(-s * tau) if self.st.delay else g
 
     def dlog(self, th: np.ndarray, s: np.ndarray) -> np.ndarray:
         """Jacobian of ``log G`` (lines x parameters, complex), analytically."""
         st = self.st
         _, bm, km, modes, p, _ = self.unpack(th)
-        R = s * s + bm * s + km
+        s2 = s * s
+        iR = 1.0 / (s2 + bm * s + km)
         S = float(np.sum(modes[:, 3] / np.exp(modes[:, 0]))) if len(modes) else 0.0
-        N0 = 1.0 - S * s
-        B = N0 / R
-        cols = [None, -N0 * bm * s / R**2]
+        B = (1.0 - S * s) * iR  # the model without 1/m, lag and delay
+        Jt = np.empty((st.n_params, s.size), complex)  # by rows: each one contiguous
+        Jt[0] = -1.0
+        Jt[1] = -bm * s * B * iR
+        i = 2
         if st.suspended:
-            cols.append(-N0 * 2.0 * km / R**2)
+            Jt[2] = -2.0 * km * B * iR
+            i = 3
         for lw, lz, rho, sig in modes:
             w, z = np.exp(lw), np.exp(lz)
-            D = s * s + 2.0 * z * w * s + w * w
-            N = rho + sig * s / w
-            B = B + N / D
-            dD_w = 2.0 * z * w * s + 2.0 * w * w
-            cols += [
-                (-sig * s / w * D - N * dD_w) / D**2 + sig * s / (w * R),
-                -N * 2.0 * z * w * s / D**2,
-                1.0 / D,
-                s / (w * D) - s / (w * R),
-            ]
-        J = np.empty((s.size, st.n_params), complex)
-        J[:, 0] = -1.0
-        for i, c in enumerate(cols[1:], start=1):
-            J[:, i] = c / B
-        i = len(cols)
+            iD = 1.0 / (s2 + 2.0 * z * w * s + w * w)
+            sw = s / w
+            N = rho + sig * sw
+            B = B + N * iD
+            NiD2 = N * iD * iD
+            Jt[i] = sig * sw * (iR - iD) - NiD2 * (2.0 * z * w * s + 2.0 * w * w)
+            Jt[i + 1] = -2.0 * z * w * s * NiD2
+            Jt[i + 2] = iD
+            Jt[i + 3] = sw * (iD - iR)
+            i += 4
+        Jt[1:i] *= 1.0 / B
         if st.lag:
-            J[:, i] = s / (s + p)
+            Jt[i] = s / (s + p)
             i += 1
         if st.delay:
-            J[:, i] = -s / self.w_hi
-        return J
+            Jt[i] = -s / self.w_hi
+        return Jt.T
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         st = self.st
@@ -361,41 +373,41 @@ class _Layout:
         return np.array(lb), np.array(ub)
 
 
-def _linear_start(lay, w, H, dens, rigid, mode_poles, lag_p, tau):
-    """Residues for fixed poles (linear LS in ``1/m, r_i m, q_i w_i m``); theta and cost."""
+def _linear_starts(lay, w, H, dens, rigid, mode_poles, lag_p, taus):
+    """Residues for fixed poles (linear LS in ``1/m, r_i m, q_i w_i m``), one start per delay
+    of ``taus``; thetas (one row per delay) and costs."""
     s = 1j * w
-    f = np.exp(-s * tau) * (lag_p / (s + lag_p) if np.isfinite(lag_p) else 1.0)
     bm, km = rigid
-    cols = [f / (s * s + bm * s + km)]
+    cols = [1.0 / (s * s + bm * s + km)]
     for wn, z in mode_poles:
         d = s * s + 2.0 * z * wn * s + wn * wn
-        cols += [f / d, f * s / (wn * d)]
-    A = np.array(cols).T * (dens / H)[:, None]
-    Ar = np.vstack([A.real, A.imag])
+        cols += [1.0 / d, s / (wn * d)]
+    f = np.exp(-s * taus[:, None]) * (lag_p / (s + lag_p) if np.isfinite(lag_p) else 1.0)
+    A = f[:, :, None] * (np.array(cols).T * (dens / H)[:, None])
+    Ar = np.concatenate([A.real, A.imag], axis=1)
     br = np.concatenate([dens, np.zeros_like(dens)])
     c = _normal_solve(Ar, br)
-    inv_m = abs(c[0]) if c[0] != 0 else 1.0 / np.median(np.abs(H) * w**2)
-    th = [np.log(1.0 / inv_m), np.log(bm)]
+    inv_m = np.where(c[:, 0] != 0, np.abs(c[:, 0]), 1.0 / np.median(np.abs(H) * w**2))
+    full = np.full_like(inv_m, 1.0)
+    th = [np.log(1.0 / inv_m), full * np.log(bm)]
     if lay.st.suspended:
-        th.append(0.5 * np.log(km))
+        th.append(full * 0.5 * np.log(km))
     for j, (wn, z) in enumerate(mode_poles):
-        rho, sig = c[1 + 2 * j] / inv_m, c[2 + 2 * j] / inv_m
         th += [
-            np.log(wn),
-            np.log(z),
-            float(np.clip(rho, -_RHO_MAX, _RHO_MAX)),
-            float(np.clip(sig, -_RHO_MAX, _RHO_MAX)),
+            full * np.log(wn),
+            full * np.log(z),
+            np.clip(c[:, 1 + 2 * j] / inv_m, -_RHO_MAX, _RHO_MAX),
+            np.clip(c[:, 2 + 2 * j] / inv_m, -_RHO_MAX, _RHO_MAX),
         ]
     if lay.st.lag:
-        th.append(np.log(lag_p))
+        th.append(full * np.log(lag_p))
     if lay.st.delay:
-        th.append(tau * lay.w_hi)
-    th = np.array(th, float)
+        th.append(taus * lay.w_hi)
     lb, ub = lay.bounds()
     pad = 1e-9 * (1.0 + np.abs(np.where(np.isfinite(lb), lb, 0.0)))
-    th = np.clip(th, lb + pad, ub - pad)
+    th = np.clip(np.array(th, float).T, lb + pad, ub - pad)
     e = dens * log_error(lay.response(th, s), H)
-    return th, float(np.sum(np.abs(e) ** 2))
+    return th, np.sum(np.abs(e) ** 2, axis=1)
 
 
 def _starts(st: ModalStructure, w: np.ndarray, res: Resonances):
@@ -465,20 +477,20 @@ def fit_modal(
     dens = line_weights(w, sigma)[mask]
     lay = _Layout(structure, float(w[0]), float(w[-1]))
     rigid, poles = _starts(structure, w, res)
-    taus = np.linspace(0.0, 2.0 * np.pi / lay.w_hi, 25) if structure.delay else [0.0]
+    taus = np.linspace(0.0, 2.0 * np.pi / lay.w_hi, 25) if structure.delay else np.zeros(1)
     lags = lay.w_hi * np.array([0.5, 1.5, 5.0]) if structure.lag else [np.inf]
+    starts = [_linear_starts(lay, wt, Ht, dens, rigid, poles, p, taus) for p in lags]
     best = None
-    for tau in taus:
-        for p in lags:
-            th, cost = _linear_start(lay, wt, Ht, dens, rigid, poles, p, tau)
-            if best is None or cost < best[1]:
-                best = (th, cost)
+    for i in range(len(taus)):  # the first of the cheapest starts, by delay, then lag
+        for th, cost in starts:
+            if best is None or cost[i] < best[1]:
+                best = (th[i], cost[i])
     lb, ub = lay.bounds()
     st = 1j * wt
 
     def resid(th):
-        e = dens * log_error(lay.response(th, st), Ht)
-        return np.concatenate([e.real, e.imag])
+        mag, phase = _log_error_parts(lay.response(th, st), Ht)
+        return np.concatenate([dens * mag, dens * phase])
 
     def jac(th):
         J = dens[:, None] * lay.dlog(th, st)

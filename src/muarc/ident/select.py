@@ -17,7 +17,7 @@ own resonance is a peak).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -49,7 +49,7 @@ class Candidate:
     """One scored candidate: its name, parameter count and held-out / training errors.
 
     Errors are RMS complex log errors (``|log(G/H)|``; 0.01 is 1 % or 0.087 dB and
-    0.57 deg).
+    0.57 deg); ``model`` is the fit to the training lines that was scored.
     """
 
     label: str
@@ -57,6 +57,7 @@ class Candidate:
     heldout: float
     train: float
     structure: ModalStructure | None = None
+    model: ModalModel | None = field(default=None, repr=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -134,6 +135,7 @@ def _score(w, H, st, train, res, sigma):
         heldout_error(w, H, G, ~train, sigma),
         heldout_error(w, H, G, train, sigma),
         st,
+        m,
     )
 
 
@@ -187,9 +189,9 @@ def select_structure(
     >>> w = np.geomspace(10.0, 1e4, 400)
     >>> s = 1j * w
     >>> H = 1 / (2.0 * s**2 + 4.0 * s) + 0.2 / (s**2 + 2 * 0.01 * 1000 * s + 1000**2)
-    >>> ch = select_structure(w, H * (1 + 0.01 * np.cos(7 * np.arange(400))))
-    >>> ch.chosen.label
-    'rigid body + 1 mode'
+    >>> ch = select_structure(w, H * (1 + 0.01 * np.cos(7 * np.arange(400))), lag=False)
+    >>> ch.chosen.label, len(ch.candidates)  # modes, suspension and delay chosen; no lag
+    ('rigid body + 1 mode', 7)
     """
     w = np.asarray(omega, float)
     H = np.asarray(H, complex)

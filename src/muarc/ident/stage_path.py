@@ -116,7 +116,9 @@ def stage_predicts_better(w, H, variance, choice, n_modes, lag, high_orders, say
         say("stage structure G1 G2 G3: no fit on these data (not chosen)")
         return False
     inb = w <= top
-    mod = fit_modal(
+    # the choice was made on these lines, held-out mask and weights: its scored training
+    # fit is the one to compare with
+    mod = choice.chosen.model or fit_modal(
         w, H, choice.chosen.structure, train=train, resonances=choice.resonances, sigma=sigma
     )
     e_st = heldout_error(w[inb], H[inb], st.response(w[inb]), hold[inb], sigma[inb])

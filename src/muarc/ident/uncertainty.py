@@ -29,6 +29,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from muarc.ident._checks import check_int, check_real, finite_1d, same_length
+from muarc.ident._lsq import _memo_last
 from muarc.ident.errors import FitError
 from muarc.ident.factors import FactorSpec, _Factor, _factor_of, _zpk_tf
 from muarc.ident.ratfit import _fit_rational
@@ -209,14 +210,16 @@ def _bode_phase(w: np.ndarray, logb: np.ndarray, n_grid: int = 400) -> np.ndarra
 
 
 def _fit_order(
-    w: np.ndarray, logb: np.ndarray, n: int, penalty: float
+    w: np.ndarray, logb: np.ndarray, n: int, penalty: float, phase: np.ndarray
 ) -> list[tuple[_Factor, np.ndarray]]:
+    """Weights of order ``n`` fitted to ``logb`` from two starts; ``phase`` is
+    ``_bode_phase(w, logb)``, the minimum phase of the first start."""
     w0 = float(np.sqrt(w.min() * w.max()))
     spec = FactorSpec(n, n, minimum_phase=True, w0=w0)
     s = 1j * w
     starts = []
     # start 1: rational fit of the minimum-phase complex response with that magnitude
-    target = np.exp(logb + 1j * _bode_phase(w, logb))
+    target = np.exp(logb + 1j * phase)
     try:
         mp = _fit_rational(w, target, n, n, minimum_phase=True, w0=w0)
         starts.append(_factor_of(mp))
@@ -231,6 +234,7 @@ def _fit_order(
     out = []
     for fac in starts:
 
+        @_memo_last  # the residual's value, reused by the Jacobian at the same point
         def logmag(x: np.ndarray, fac: _Factor = fac) -> np.ndarray:
             return np.log(np.abs(fac.evaluate(x, s)))
 
@@ -349,6 +353,8 @@ def _fit_uncertainty_weight(
         w_low = wb[0] / np.geomspace(hold_below, 1.0, k + 1)[:-1]
         wb, bb = np.concatenate([w_low, wb]), np.concatenate([np.full(k, bb[0]), bb])
     logb = np.log(bb)
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        phase = _bode_phase(wb, logb)  # the same for every order
     results = []
     for n in orders:
         if n == 0:
@@ -357,7 +363,7 @@ def _fit_uncertainty_weight(
         else:
             best = None
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                candidates = _fit_order(wb, logb, n, penalty)
+                candidates = _fit_order(wb, logb, n, penalty, phase)
             for fac, x in candidates:
                 z_, p_, g_ = fac.zpk(x)
                 # the log-parametrised roots can drift towards 0 or the imaginary axis (a

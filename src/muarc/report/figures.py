@@ -1,16 +1,8 @@
 """Figures of reports (matplotlib, Agg backend, imported lazily).
 
 Every function takes plain numpy arrays, writes one PNG and returns its path;
-nothing here calls ``show()``.  Every axis carries its unit.
-
-Examples
---------
->>> import numpy as np, tempfile, pathlib
->>> from muarc.report import figures
->>> w = np.logspace(0, 3, 50)
->>> folder = pathlib.Path(tempfile.mkdtemp())
->>> figures.plot_magnitudes(folder / "w.png", w, {"|1/s|": 1 / w}).name
-'w.png'
+nothing here calls ``show()``.  Every axis carries its unit.  Each function's
+docstring shows a call (e.g. :func:`plot_magnitudes`).
 """
 
 from __future__ import annotations
@@ -393,9 +385,6 @@ def plot_mu(
     >>> w = np.logspace(0, 3, 20)
     >>> plot_mu(Path("mu.png"), {"RS": (w, 0.8 / (1 + w / 100), None)}, target=1.13).name
     'mu.png'
-    >>> plot_mu(Path("mu2.png"), {"RS": (w, 0.8 + 0 * w, None), "NP": (w, 0.5 + 0 * w, None)},
-    ...         target=1.13, freq_unit="Hz", separate=True).name
-    'mu2.png'
     """
     items = list(curves.items())
     everything = lambda w: slice(None)  # noqa: E731

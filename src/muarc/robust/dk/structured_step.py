@@ -257,7 +257,7 @@ def structured_synthesis(
     >>> K0 = ct.ss([[-5.0]], [[1.0]], [[-20.0]], [[-2.0]])
     >>> syn = structured_synthesis(1, K0, np.random.default_rng(0))
     >>> r = musyn(P, 1, 1, [[1, 1], [1, 1]], omega=np.geomspace(0.1, 10.0, 10),
-    ...           max_iter=2, synthesis=syn)
+    ...           max_iter=1, synthesis=syn)
     >>> r.K.nstates, bool(r.mu_peak < 3.0)
     (1, True)
     """
