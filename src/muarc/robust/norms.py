@@ -23,27 +23,44 @@ from __future__ import annotations
 
 import numpy as np
 
+from muarc.robust.freqresp import freqresp_arrays
 from muarc.robust.genplant import ss_arrays
 
 __all__ = ["hinfnorm", "hinfnorm_arrays", "sigma_max"]
 
 
-def sigma_max(a, b, c, d, w: float) -> float:
+def sigma_max(a, b, c, d, w):
     """Largest singular value of ``C (jwI - A)^{-1} B + D`` at ``w`` (rad/s).
+
+    Parameters
+    ----------
+    a, b, c, d : ndarray
+        State-space matrices.
+    w : float or array_like
+        Frequency, or frequencies (one stacked solve and SVD for all of them, each
+        value the same as alone).
+
+    Returns
+    -------
+    float or ndarray
+        A float for a scalar ``w``, else an array of ``w``'s shape.
 
     Examples
     --------
     >>> import numpy as np
-    >>> round(sigma_max(np.array([[-1.0]]), np.array([[1.0]]), np.array([[1.0]]),
-    ...                 np.zeros((1, 1)), 1.0), 6)
+    >>> one = np.ones((1, 1))
+    >>> round(sigma_max(-one, one, one, 0 * one, 1.0), 6)
     0.707107
+    >>> sigma_max(-one, one, one, 0 * one, [0.0, 1.0]).round(6).tolist()
+    [1.0, 0.707107]
     """
-    n = a.shape[0]
-    if n == 0:
-        g = d
+    ws = np.asarray(w, dtype=float)
+    if a.shape[0] == 0 or not d.size:
+        s = np.full(ws.shape, float(np.linalg.norm(d, 2)) if d.size else 0.0)
     else:
-        g = c @ np.linalg.solve(1j * w * np.eye(n) - a, b) + d
-    return float(np.linalg.norm(g, 2)) if g.size else 0.0
+        g = freqresp_arrays(a, b, c, d, ws.ravel())
+        s = np.linalg.svd(g, compute_uv=False).max(axis=-1).reshape(ws.shape)
+    return float(s) if ws.ndim == 0 else s
 
 
 def _ab13dd(a, b, c, d, dico="C", equil="N", tol=1e-10):
@@ -102,7 +119,7 @@ def hinfnorm_arrays(a, b, c, d, *, stable: bool | None = None, rtol: float = 1e-
     except Exception:  # SLICOT failure (e.g. poles too close to the axis): own iteration
         ev = np.linalg.eigvals(a) if ev is None else ev
         cand = np.unique(np.r_[0.0, np.abs(ev), np.abs(ev.imag)])
-        vals = [sigma_max(a, b, c, d, w) for w in cand]
+        vals = sigma_max(a, b, c, d, cand)
         i = int(np.argmax(vals))
         if vals[i] > lb:
             lb, wpk = vals[i], cand[i]
@@ -133,7 +150,7 @@ def hinfnorm_arrays(a, b, c, d, *, stable: bool | None = None, rtol: float = 1e-
             break
         ws = np.sort(on.imag)
         mids = ws if ws.size == 1 else 0.5 * (ws[:-1] + ws[1:])
-        vals = [sigma_max(a, b, c, d, w) for w in mids]
+        vals = sigma_max(a, b, c, d, mids)
         j = int(np.argmax(vals))
         if vals[j] <= lb:
             break

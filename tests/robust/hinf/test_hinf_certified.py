@@ -276,6 +276,60 @@ def test_refined_evaluation_of_an_ill_conditioned_realisation():
         assert sigma_max_refined(a, b, c, d, w) == pytest.approx(exact, rel=8 * EPS)
 
 
+def _ill_conditioned(seed):
+    """A stable random loop seen through a similarity of condition ~1e8."""
+    rng = np.random.default_rng(seed)
+    n, m, p = 12, 2, 3
+    a = rng.standard_normal((n, n))
+    a -= (np.max(np.linalg.eigvals(a).real) + 0.01) * np.eye(n)
+    t = np.eye(n) + 1e3 * np.triu(rng.standard_normal((n, n)), 1)
+    b, c = rng.standard_normal((n, m)), rng.standard_normal((p, n))
+    return t @ a @ np.linalg.inv(t), t @ b, c @ np.linalg.inv(t), rng.standard_normal((p, m))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_stacked_evaluations_are_those_of_one_frequency_at_a_time(seed):
+    # the certificate's peak search evaluates many frequencies per call: each value must be
+    # the one-frequency value, to the last bit, for the search to take the same steps
+    from muarc.robust.hinf.certify import sigma_max_refined
+    from muarc.robust.norms import sigma_max
+
+    m = _ill_conditioned(seed)
+    ws = np.r_[0.0, np.geomspace(1e-3, 1e3, 9)]
+    for f in (sigma_max, sigma_max_refined):
+        assert f(*m, ws).tolist() == [f(*m, w) for w in ws]
+
+
+def _compass(f, w, lo, rtol, iters=40):
+    """One compass search at a time, one point per call: the reference of _ascend."""
+    val, step = f(w), 0.02 * max(w, lo)
+    for _ in range(iters):
+        if step <= rtol * max(w, lo):
+            break
+        v, x = max((f(x), x) for x in (w - step, w + step) if x >= 0)
+        if v > val:
+            val, w = v, x
+        else:
+            step /= 2
+    return val, w
+
+
+def test_side_by_side_searches_take_the_steps_of_one_at_a_time():
+    from muarc.robust.hinf.certify import _ascend, sigma_max_refined
+
+    m = _ill_conditioned(2)
+    calls = []
+
+    def batched(ws):
+        calls.append(len(ws))
+        return sigma_max_refined(*m, ws)
+
+    starts, lo = [0.0, 0.3, 2.0, 2.0, 40.0], 1e-2
+    got = _ascend(batched, starts, lo, 1e-6)
+    assert got == [_compass(lambda x: sigma_max_refined(*m, x), w, lo, 1e-6) for w in starts]
+    assert len(calls) <= 41  # a round per call at most, whatever the guesses
+
+
 def test_gamma_bounds_a_loop_whose_peak_ab13dd_reads_low():
     # property-test plant (seed 269, an integrator in A): the near-optimal loop is so
     # ill-conditioned (cond(A_cl) ~ 1e13) that AB13DD read its norm as 13775.752 and the

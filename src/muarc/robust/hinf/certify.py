@@ -27,6 +27,8 @@ __all__ = ["LoopCertificate", "certify_loop", "loop_is_stable", "loop_norm", "si
 
 #: relative disagreement of the norm evaluations above which the peak is re-read accurately
 _RECHECK = 1e-6
+#: rounds of each compass search guessed ahead (see _ascend)
+_AHEAD = 2
 
 
 @dataclass(frozen=True)
@@ -136,12 +138,12 @@ def loop_norm(a, b, c, d) -> tuple[float, float]:
     return hinfnorm_arrays(a, b, c, d, stable=True)
 
 
-def sigma_max_refined(a, b, c, d, w: float) -> float:
+def sigma_max_refined(a, b, c, d, w):
     """``sigma_max(C (jwI - A)^-1 B + D)`` to the accuracy the matrices hold.
 
     The solve is refined with residuals in twice the working precision
-    (Dot2 of Ogita, Rump & Oishi 2005, via :mod:`muarc.controllers._refine`) and
-    the sum ``C x + D`` is a Dot2 sum: on an ill-conditioned loop (a near-optimal
+    (Dot2 of Ogita, Rump & Oishi 2005, :func:`muarc.accurate.dot2`) and the sum
+    ``C x + D`` is a Dot2 sum: on an ill-conditioned loop (a near-optimal
     controller's, ``cond(A)`` ~ 1e13) the plain evaluation and AB13DD are off by
     ``cond eps``; refined (Higham 2002, ch. 12, mixed-precision refinement) it is not while
     ``cond(jwI - A) eps < 1``.
@@ -150,65 +152,75 @@ def sigma_max_refined(a, b, c, d, w: float) -> float:
     ----------
     a, b, c, d : ndarray
         State-space matrices.
-    w : float
-        Frequency (rad/s, finite).
+    w : float or array_like
+        Frequency (rad/s, finite), or frequencies: one stacked solve and one Dot2 call
+        per step for all of them (Dot2 sums row by row, so each value is the same as
+        alone).
 
     Returns
     -------
-    float
+    float or ndarray
+        A float for a scalar ``w``, else an array of ``w``'s shape.
 
     Examples
     --------
     >>> import numpy as np
     >>> from muarc.robust.hinf.certify import sigma_max_refined
-    >>> round(sigma_max_refined(-np.eye(1), np.eye(1), np.eye(1), np.zeros((1, 1)), 1.0), 12)
+    >>> one = np.eye(1)
+    >>> round(sigma_max_refined(-one, one, one, 0 * one, 1.0), 12)
     0.707106781187
+    >>> sigma_max_refined(-one, one, one, 0 * one, [0.0, 1.0]).round(12).tolist()
+    [1.0, 0.707106781187]
     """
+    ws = np.asarray(w, dtype=float)
     n, m = b.shape
-    if n == 0:
-        return float(np.linalg.norm(d, 2)) if d.size else 0.0
-    mat = 1j * w * np.eye(n) - a
-    x = np.linalg.solve(mat, b.astype(complex))
-    # row (i, k) of the stacked products: entry i of column k (i major)
-    a_rows, ones = np.repeat(a, m, axis=0), np.ones((n * m, 1))
-    # real and imaginary rows in one Dot2 call (its loop runs over the columns): the
-    # imaginary rows end in a 0 * 0 term, which leaves a Dot2 sum unchanged
-    zero = np.zeros((n * m, 1))
-    lhs = np.vstack(
-        [
-            np.hstack([a_rows, np.full((n * m, 1), w), b.reshape(-1, 1)]),
-            np.hstack([a_rows, np.full((n * m, 1), -w), zero]),
-        ]
-    )
+    p = c.shape[0]
+    if n == 0 or not d.size:
+        s = np.full(ws.shape, float(np.linalg.norm(d, 2)) if d.size else 0.0)
+        return float(s) if ws.ndim == 0 else s
+    k, nm, pm = ws.size, n * m, p * m
+    mat = 1j * ws.reshape(-1, 1, 1) * np.eye(n) - a
+    x = np.linalg.solve(mat, np.broadcast_to(b.astype(complex), (k, n, m)))
+    # Dot2 factors, per frequency its real rows [0] above its imaginary rows [1]; row
+    # (i, l) of a block: entry i of column l (i major).  Real and imaginary rows go in one
+    # Dot2 call (its loop runs over the columns): the imaginary rows end in a 0 * 0 term,
+    # which leaves a Dot2 sum unchanged
+    lhs = np.zeros((k, 2, nm, n + 2))
+    lhs[..., :n] = np.repeat(a, m, axis=0)
+    lhs[:, 0, :, n], lhs[:, 1, :, n] = ws.reshape(-1, 1), -ws.reshape(-1, 1)
+    lhs[:, 0, :, n + 1] = b.ravel()
+    rhs = np.zeros((k, 2, nm, n + 2))
+    rhs[:, 0, :, n + 1] = 1.0
+
+    def spread(out, v, times):
+        """``out[f]`` (``times * m`` rows) = ``v[f].T`` repeated ``times`` times down the rows."""
+        out.reshape(k, times, m, -1)[...] = np.swapaxes(v, 1, 2)[:, None]
+
     dx = np.zeros_like(x)
     for _ in range(3):
         # (jwI - A) dx = b - (jwI - A) x = (A xr + w xi + b) + j (A xi - w xr)
         x = x + dx
         xr, xi = x.real, x.imag
-        rhs = np.vstack(
-            [
-                np.hstack([np.tile(xr.T, (n, 1)), xi.reshape(-1, 1), ones]),
-                np.hstack([np.tile(xi.T, (n, 1)), xr.reshape(-1, 1), zero]),
-            ]
-        )
-        re, im = np.split(dot2(lhs, rhs), 2)
-        dx = np.linalg.solve(mat, (re + 1j * im).reshape(n, m))
+        spread(rhs[:, 0, :, :n], xr, n)
+        spread(rhs[:, 1, :, :n], xi, n)
+        rhs[:, 0, :, n], rhs[:, 1, :, n] = xi.reshape(k, nm), xr.reshape(k, nm)
+        res = dot2(lhs.reshape(-1, n + 2), rhs.reshape(-1, n + 2)).reshape(k, 2, nm)
+        dx = np.linalg.solve(mat, (res[:, 0] + 1j * res[:, 1]).reshape(k, n, m))
     # the last correction is kept apart (x + dx unrounded): C x cancels on such loops, and
     # x rounded to working precision would cost cond eps of the sum
-    p = c.shape[0]
-    cd = np.hstack([np.repeat(c, m, axis=0), np.repeat(c, m, axis=0), d.reshape(-1, 1)])
-
-    def rows(v):
-        return np.tile(v.T, (p, 1))
-
-    g_re, g_im = np.split(
-        dot2(np.vstack([cd, cd]),
-             np.vstack([np.hstack([rows(x.real), rows(dx.real), np.ones((p * m, 1))]),
-                        np.hstack([rows(x.imag), rows(dx.imag), np.zeros((p * m, 1))])])),
-        2,
-    )  # fmt: skip
-    g = g_re + 1j * g_im
-    return float(np.linalg.norm(g.reshape(p, m), 2)) if g.size else 0.0
+    cd = np.zeros((k, 2, pm, 2 * n + 1))
+    cd[..., :n] = cd[..., n : 2 * n] = np.repeat(c, m, axis=0)
+    cd[..., 2 * n] = d.ravel()
+    xs = np.zeros((k, 2, pm, 2 * n + 1))
+    for part, v in enumerate((x.real, x.imag)):
+        spread(xs[:, part, :, :n], v, p)
+    for part, v in enumerate((dx.real, dx.imag)):
+        spread(xs[:, part, :, n : 2 * n], v, p)
+    xs[:, 0, :, 2 * n] = 1.0
+    g = dot2(cd.reshape(-1, 2 * n + 1), xs.reshape(-1, 2 * n + 1)).reshape(k, 2, pm)
+    g = (g[:, 0] + 1j * g[:, 1]).reshape(k, p, m)
+    s = np.linalg.svd(g, compute_uv=False).max(axis=-1).reshape(ws.shape)
+    return float(s) if ws.ndim == 0 else s
 
 
 def _refined_peak(cl, peaks) -> float:
@@ -222,29 +234,81 @@ def _refined_peak(cl, peaks) -> float:
     mags = mags[mags > 0]
     lo, hi = (mags.min() / 10, mags.max() * 10) if mags.size else (1e-2, 1e2)
     grid = np.geomspace(lo, hi, 120)
-    coarse = np.array([sigma_max(*cl, w) for w in grid])
+    coarse = sigma_max(*cl, grid)
     starts = [0.0, *grid[np.argsort(coarse)[-2:]], *(w for w in peaks if np.isfinite(w))]
     # plain evaluation near each start, then the refined one from the best of them:
     # on an ill-conditioned loop the plain values are noise at the 1e-3 level, so only
     # the refined ascent locates the peak
-    found = [_ascend(lambda x: sigma_max(*cl, x), w, lo, 1e-7) for w in starts]
-    found.sort(reverse=True)
-    reads = [_ascend(lambda x: sigma_max_refined(*cl, x), w, lo, 1e-6) for _, w in found[:2]]
+    found = sorted(_ascend(lambda x: sigma_max(*cl, x), starts, lo, 1e-7), reverse=True)
+    reads = _ascend(lambda x: sigma_max_refined(*cl, x), [w for _, w in found[:2]], lo, 1e-6)
     return float(max(v for v, _ in reads))
 
 
-def _ascend(f, w, lo, rtol, iters=40) -> tuple[float, float]:
-    """Local maximum of ``f`` over ``w >= 0`` by a compass search (halving steps)."""
-    val, step = f(w), 0.02 * max(w, lo)
+def _ascend(f, starts, lo, rtol, iters=40) -> list[tuple[float, float]]:
+    """``(value, w)`` of a local maximum of ``f`` over ``w >= 0`` from each start.
+
+    One compass search (halving steps) per start.  The searches run side by side and
+    ``f``, which maps an array of frequencies to their values, is called once a round
+    for the candidates of all of them, together with those of the next ``_AHEAD``
+    rounds if each search does again what it did last (runs of moves or of halvings
+    are the common case): a correct guess saves calls.  The values are looked up by
+    frequency, so every search visits the same points, and takes the same steps, as
+    alone.
+    """
+    seen: dict[float, float] = {}
+    ws = [float(w) for w in starts]
+    _evaluate(f, seen, ws, [])
+    vals = [seen[w] for w in ws]
+    steps = [0.02 * max(w, lo) for w in ws]
+    last: list[int | None] = [None] * len(ws)  # last round: moved -1 / +1, halved 0
+    live = list(range(len(ws)))
+
+    def cands(w, step):
+        return [x for x in (w - step, w + step) if x >= 0]
+
     for _ in range(iters):
-        if step <= rtol * max(w, lo):
+        live = [i for i in live if not steps[i] <= rtol * max(ws[i], lo)]
+        if not live:
             break
-        v, x = max((f(x), x) for x in (w - step, w + step) if x >= 0)
-        if v > val:
-            val, w = v, x
-        else:
-            step /= 2
-    return val, w
+        now = {i: cands(ws[i], steps[i]) for i in live}
+        guess = []
+        for i in (i for i in live if last[i] is not None):
+            w, step = ws[i], steps[i]
+            for _ahead in range(_AHEAD):
+                if last[i] == 0:
+                    step /= 2
+                else:
+                    w = w + step if last[i] > 0 else w - step
+                if w < 0 or step <= rtol * max(w, lo):
+                    break
+                guess += cands(w, step)
+        _evaluate(f, seen, [x for xs in now.values() for x in xs], guess)
+        for i in live:
+            v, x = max((seen[x], x) for x in now[i])
+            if v > vals[i]:
+                last[i] = 1 if x > ws[i] else -1
+                vals[i], ws[i] = v, x
+            else:
+                last[i] = 0
+                steps[i] /= 2
+    return list(zip(vals, ws, strict=True))
+
+
+def _evaluate(f, seen: dict, need, guess) -> None:
+    """Store ``f`` at the points of ``need`` not yet in ``seen``, and at those of ``guess``
+    in the same call; should the guessed points make it fail, at ``need``'s alone."""
+    need = [x for x in dict.fromkeys(need) if x not in seen]
+    if not need:
+        return
+    extra = [x for x in dict.fromkeys(guess) if x not in seen and x not in need]
+    try:
+        pts = need + extra
+        vals = f(np.array(pts))
+    except np.linalg.LinAlgError:
+        if not extra:
+            raise
+        pts, vals = need, f(np.array(need))
+    seen.update(zip(pts, np.asarray(vals, dtype=float).tolist(), strict=True))
 
 
 def certify_loop(p_arrays, kk, ny: int, nu: int, refine: bool = False) -> LoopCertificate:
@@ -265,7 +329,7 @@ def certify_loop(p_arrays, kk, ny: int, nu: int, refine: bool = False) -> LoopCe
     ny, nu : int
         Number of measurements and controls.
     refine : bool
-        Re-read a disputed peak accurately (see above; costs up to ~100 solves).
+        Re-read a disputed peak accurately (see above; a few tens of stacked solves).
 
     Returns
     -------

@@ -16,6 +16,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import minimize_scalar
 
+from muarc.robust.freqresp import freqresp_arrays
 from muarc.robust.norms import hinfnorm_arrays
 from muarc.robust.tuning.structures import Structure
 
@@ -80,6 +81,15 @@ def _smax(a, b, c, d, w) -> float:
     return float(np.sqrt(np.max(np.linalg.eigvalsh(t.conj().T @ t)))) if t.size else 0.0
 
 
+def _smax_pair(a, b, c, d, w1, w2) -> tuple[float, float]:
+    """:func:`_smax` at two finite frequencies, by one stacked solve (the same values)."""
+    if not d.size or a.shape[0] == 0:
+        return _smax(a, b, c, d, w1), _smax(a, b, c, d, w2)
+    t = freqresp_arrays(a, b, c, d, np.array([w1, w2]))
+    s = np.sqrt(np.max(np.linalg.eigvalsh(np.swapaxes(t.conj(), 1, 2) @ t), axis=1))
+    return float(s[0]), float(s[1])
+
+
 def _refine_peak(a, b, c, d, w0, steps=8):
     """Refine the AB13DD peak ``w0`` by Newton steps on ``sigma_max(log w)``.
 
@@ -94,7 +104,7 @@ def _refine_peak(a, b, c, d, w0, steps=8):
         return s0, w0
     lw, rel = np.log(w0), 1e-4
     for _ in range(steps):
-        sm, sp = _smax(a, b, c, d, np.exp(lw - rel)), _smax(a, b, c, d, np.exp(lw + rel))
+        sm, sp = _smax_pair(a, b, c, d, np.exp(lw - rel), np.exp(lw + rel))
         curv = sp - 2.0 * s0 + sm
         if not curv < 0:
             break
