@@ -20,6 +20,20 @@ if os.environ.get("CI"):
     settings.load_profile("ci")
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    """The xdist controller compiles the simulator's kernels before the workers start.
+
+    numba caches them on disk; without this, each worker and each process a test starts
+    before the cache is written compiles them again (tens of seconds of CPU each on a
+    fresh install).  A worker, or a run without xdist, compiles on first use as usual.
+    """
+    if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
+        return
+    from muarc.sim.warmup import compile_kernels
+
+    compile_kernels()
+
+
 def _group(item: pytest.Item) -> str:
     names = sorted(str(m.args[0]) for m in item.iter_markers("xdist_group") if m.args)
     return "_".join(names)

@@ -27,6 +27,17 @@ def test_info_lists_dependency_versions(capsys):
     assert "not installed" not in out.split("matplotlib")[0]
 
 
+def test_info_compile_leaves_every_kernel_ready(capsys):
+    from muarc.sim.loop import _numba_loop
+    from muarc.sim.loop_kernel import _substep, row_band
+
+    assert main(["info", "--compile"]) == 0
+    assert "kernels compiled or loaded from the cache in" in capsys.readouterr().out
+    # the batch loop in both forms and the step-by-step runner's kernels hold machine code
+    for kernel in (_numba_loop(static_ls=True), _numba_loop(static_ls=False), _substep, row_band):
+        assert kernel.signatures
+
+
 def test_no_command_prints_help(capsys):
     assert main([]) == 0
     assert "reproduce" in capsys.readouterr().out

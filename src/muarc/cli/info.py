@@ -1,4 +1,5 @@
-"""``muarc info``: versions of muarc and its dependencies, and the simulator kernel in use."""
+"""``muarc info``: versions of muarc and its dependencies, and the simulator kernel in use;
+``--compile`` compiles the kernels once (numba's disk cache), ahead of the first run."""
 
 from __future__ import annotations
 
@@ -26,9 +27,18 @@ def run(args: argparse.Namespace) -> int:
     for name, ver in _versions().items():
         print(f"{name:<11} {ver}")
     print(f"simulator kernel: {kernel_status()}")
+    if args.compile:
+        from muarc.sim.warmup import compile_kernels
+
+        print(f"kernels compiled or loaded from the cache in {compile_kernels():.1f} s")
     return 0
 
 
 def register(sub) -> None:
     p = sub.add_parser("info", help="print versions of muarc and its dependencies")
+    p.add_argument(
+        "--compile",
+        action="store_true",
+        help="compile the simulator's kernels now (once per install; later runs load them)",
+    )
     p.set_defaults(func=run)
