@@ -218,7 +218,7 @@ def fit_quality(omega: np.ndarray, H: np.ndarray, G: np.ndarray, sigma: np.ndarr
     rms = heldout_error(w, H, G, every, sg)
     noise = noise_floor(w, sg)
     judged = [b for b in bands if not b.noisy]
-    off = [b for b in judged if np.hypot(b.rms_db / _DB, np.radians(b.rms_deg)) > _UNUSABLE]
+    off = [b for b in judged if _log_rms(b) > _UNUSABLE]
     unusable = rms > max(_UNUSABLE, 3.0 * noise) and 2 * len(off) >= max(len(judged), 1)
     return FitQuality(tuple(bands), noise, rms, any(b.poor for b in bands), unusable)
 
@@ -283,10 +283,15 @@ def judge_identification(
     return quality, band_errors
 
 
+def _log_rms(b: BandError) -> float:
+    """RMS complex log error of a band (magnitude in nepers and phase in radians)."""
+    return float(np.hypot(b.rms_db / _DB, np.radians(b.rms_deg)))
+
+
 def _unusable_message(q: FitQuality, choice) -> str:
     judged = [b for b in q.bands if not b.noisy] or list(q.bands)
-    off = [b for b in judged if np.hypot(b.rms_db / 8.686, np.radians(b.rms_deg)) > 0.35]
-    worst = max(judged, key=lambda b: np.hypot(b.rms_db / 8.686, np.radians(b.rms_deg)))
+    off = [b for b in judged if _log_rms(b) > _UNUSABLE]
+    worst = max(judged, key=_log_rms)
     what = f"the best structure ('{choice.chosen.label}')" if choice else "the model"
     return (
         f"{what} misses the data by more than 3 dB / 20 deg RMS in {len(off)} of "

@@ -3,7 +3,9 @@
 :func:`frf_from_record` estimates the FRF of a closed-loop multisine record,
 :func:`estimate_frf_variance` the per-line variance of a densely measured FRF from
 its line-to-line roughness, and :func:`estimate_beta` the arctan sharpness of the
-friction from a tracking record (all three re-exported by :mod:`muarc.ident.from_data`).
+friction from a tracking record; :func:`line_variances` gives the fit its line
+variances and :func:`rigid_body_of_record` runs eq. 1 on a tracking record with the
+identified force path removed.
 """
 
 from __future__ import annotations
