@@ -11,13 +11,11 @@ import control as ct
 import numpy as np
 import pytest
 
-import muarc.design
 from muarc.cli import main
 from muarc.design import DesignOptions, design_controller
 from muarc.design.default_weights import StageDesignModel, default_weights, modes_from_poles
 from muarc.io import ModelFile, save_model
 from tests import stage_gallery
-from tests.session_artefacts import run_cli
 from tests.stage_gallery import PID_BANDWIDTH_HZ
 
 
@@ -33,32 +31,16 @@ def _stage_model(st) -> StageDesignModel:
                             band_max_hz=float(st.f_lines_hz[-1]))  # fmt: skip
 
 
-def _same_system(a, b) -> bool:
-    a, b = ct.ss(a), ct.ss(b)
-    return a.dt == b.dt and all(np.array_equal(getattr(a, m), getattr(b, m)) for m in "ABCD")
-
-
-def _design(st, request):
+def _design(st):
     dw = default_weights(_stage_model(st), st.sample_rate_hz)
-    opt = DesignOptions.from_table(dw.design)
-    if st.name == "gantry":
-        # `muarc design` of the same model (gantry_cli) makes this very call: its design is
-        # this test's, once the call is shown to be the one below
-        args, kw, d, elapsed = request.getfixturevalue("gantry_cli")["call"]
-        G, weights = args
-        assert _same_system(G, dw.G_design) and _same_system(kw["sampled_plant"], dw.G_sampled)
-        assert weights.keys() == dw.weights.keys()
-        assert all(_same_system(weights[k], dw.weights[k]) for k in weights)
-        assert (kw["structure"], kw["full"], kw["variants"], kw["options"]) == (
-            "mixsyn", None, {}, opt)  # fmt: skip
-        return dw, d, elapsed
     t0 = time.perf_counter()
     d = design_controller(dw.G_design, dw.weights, structure="mixsyn",
-                          sampled_plant=dw.G_sampled, options=opt)  # fmt: skip
+                          sampled_plant=dw.G_sampled,
+                          options=DesignOptions.from_table(dw.design))  # fmt: skip
     return dw, d, time.perf_counter() - t0
 
 
-# slow: 4-9 s of CPU a design (the rho search: eight certified H-infinity syntheses); what
+# slow: about 1 s of CPU a design (the rho search: eight certified H-infinity syntheses); what
 # the fast tests of default_weights cannot check: the defaults on four stages of unlike
 # physics, from the exact model (tests/cli/test_stage_gallery.py: from the identified one),
 # judged on the true sampled plant.  One xdist work unit per stage (tests/conftest.py), so
@@ -70,9 +52,9 @@ STAGES = [
 
 
 @pytest.mark.parametrize("name", STAGES)
-def test_defaults_beat_pid_on_the_true_sampled_plant(physics, name, request):
+def test_defaults_beat_pid_on_the_true_sampled_plant(physics, name):
     st = physics.stages()[name]
-    dw, d, elapsed = _design(st, request)
+    dw, d, elapsed = _design(st)
     Kd = d.K_discrete.to_statespace()
     r = physics.check_controller(st, Kd)
     print(f"{name}: |S| bandwidth {r['s_bandwidth_hz']:.4g} Hz (PID {PID_BANDWIDTH_HZ[name]} Hz), "
@@ -121,35 +103,12 @@ def _model_file(st, path: Path, with_rate: bool) -> Path:
     return path
 
 
-@pytest.fixture(scope="module")
-def gantry_cli(physics, tmp_path_factory):
-    """``muarc design`` of the exact gantry model, the sample rate in the file: its stdout,
-    K.json and its call of design_controller (arguments, design, seconds), watched, not
-    replaced."""
+def test_cli_defaults_print_the_loop_and_write_k_discrete(physics, tmp_path, capsys):
     st = physics.stages()["gantry"]
-    d = tmp_path_factory.mktemp("gantry_cli")
-    model = _model_file(st, d / "model.json", with_rate=True)
-    calls = []
-
-    def watched(*args, **kw):
-        t0 = time.perf_counter()
-        design = design_controller(*args, **kw)
-        calls.append((args, kw, design, time.perf_counter() - t0))
-        return design
-
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(muarc.design, "design_controller", watched)
-        text = run_cli(["design", str(model), "--out", str(d / "K.json"), "--quiet",
-                        "--no-feedforward"])  # fmt: skip
-    assert len(calls) == 1, "muarc design did not call muarc.design.design_controller once"
-    return {"text": text, "out": d / "K.json", "call": calls[0]}
-
-
-# in the gantry's work unit: the design of gantry_cli is that of its defaults test
-@pytest.mark.xdist_group("stage_defaults_gantry")
-def test_cli_defaults_print_the_loop_and_write_k_discrete(physics, gantry_cli):
-    st = physics.stages()["gantry"]
-    text, out = gantry_cli["text"], gantry_cli["out"]
+    model = _model_file(st, tmp_path / "model.json", with_rate=True)
+    out = tmp_path / "K.json"
+    assert main(["design", str(model), "--out", str(out), "--quiet", "--no-feedforward"]) == 0
+    text = capsys.readouterr().out
     for word in ("crossover", "gain margins lower", "phase margin", "delay margin",
                  "disk margin", "RS margin", "mu_NP", "controller order", "sample rate 2000 Hz",
                  "limited by first_mode"):  # fmt: skip
