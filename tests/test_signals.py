@@ -173,3 +173,33 @@ def test_outside_the_main_thread_catch_signals_changes_nothing():
     t.start()
     t.join()
     assert box == [True]
+
+
+def _sleep_until_interrupted(seconds: float) -> None:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        time.sleep(0.001)
+
+
+def test_signal_swallowed_by_a_weakref_callback_is_delivered_again(capsys):
+    """Python cannot raise out of a weakref callback (the import system runs them on every
+    import): the handler's Interrupted is printed as "Exception ignored" and lost unless the
+    hook sends it again."""
+    import weakref
+
+    class Thing:
+        pass
+
+    thing = Thing()
+    seen = []
+    hook_before = sys.unraisablehook
+    ref = weakref.ref(thing, lambda _r: (seen.append("cb"), signal.raise_signal(signal.SIGINT)))
+    with pytest.raises(Interrupted) as caught:
+        with catch_signals():
+            del thing
+            assert seen == ["cb"]  # the callback ran and its exception was swallowed
+            _sleep_until_interrupted(5.0)
+    assert caught.value.signum == signal.SIGINT
+    assert ref() is None
+    assert "Exception ignored" not in capsys.readouterr().err
+    assert sys.unraisablehook is hook_before  # restored when the block ends

@@ -15,8 +15,10 @@ the signal from the flag this module keeps.
 
 from __future__ import annotations
 
+import _thread
 import contextlib
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 from typing import Any
@@ -45,6 +47,11 @@ _depth = 0
 # a thread pool), whose C handler still schedules the Python handler; that handler defers
 _blocked = 0
 _deferred = 0
+# Python cannot propagate an exception out of a weakref callback or a __del__ method (the
+# import system runs such callbacks on every import): it prints "Exception ignored in ..."
+# through sys.unraisablehook and carries on.  A handler that raised there is delivered again
+# a moment later, when the main thread is most likely back in ordinary code.
+_REDELIVER_AFTER = 0.02  # s
 
 
 class Interrupted(KeyboardInterrupt):
@@ -186,6 +193,9 @@ def catch_signals() -> Iterator[None]:
         raise Interrupted(signum)
 
     old = {s: signal.signal(s, _raise) for s in HANDLED_SIGNALS}
+    old_hook = sys.unraisablehook
+    if _depth == 0:
+        sys.unraisablehook = _redeliver_swallowed(old_hook)
     _depth += 1
     try:
         yield
@@ -193,5 +203,30 @@ def catch_signals() -> Iterator[None]:
         _depth -= 1
         if _depth == 0:
             _pending = 0
+            sys.unraisablehook = old_hook
         for s, h in old.items():
             signal.signal(s, h)
+
+
+def _redeliver_swallowed(previous: Any) -> Any:
+    """An unraisable-exception hook that sends a swallowed :class:`Interrupted` again.
+
+    The new delivery goes through :func:`_thread.interrupt_main`, which does nothing once
+    the handlers are restored (a signal left to its default action would kill the process).
+    """
+
+    def hook(unraisable: Any) -> None:
+        exc = unraisable.exc_value
+        if not isinstance(exc, Interrupted):
+            previous(unraisable)
+            return
+        timer = threading.Timer(_REDELIVER_AFTER, _interrupt_main_if_catching, (exc.signum,))
+        timer.daemon = True
+        timer.start()
+
+    return hook
+
+
+def _interrupt_main_if_catching(signum: int) -> None:
+    if _depth:
+        _thread.interrupt_main(signum)
