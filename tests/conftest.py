@@ -25,13 +25,14 @@ def pytest_configure(config: pytest.Config) -> None:
 
     numba caches them on disk; without this, each worker and each process a test starts
     before the cache is written compiles them again (tens of seconds of CPU each on a
-    fresh install).  A worker, or a run without xdist, compiles on first use as usual.
+    fresh install).  Two processes compile side by side: numba compiles in one thread and
+    no worker runs yet.  A worker, or a run without xdist, compiles on first use as usual.
     """
     if hasattr(config, "workerinput") or not getattr(config.option, "numprocesses", None):
         return
     from muarc.sim.warmup import compile_kernels
 
-    compile_kernels()
+    compile_kernels(processes=2)
 
 
 def _group(item: pytest.Item) -> str:

@@ -30,12 +30,26 @@ def test_info_lists_dependency_versions(capsys):
 def test_info_compile_leaves_every_kernel_ready(capsys):
     from muarc.sim.loop import _numba_loop
     from muarc.sim.loop_kernel import _substep, row_band
+    from muarc.sim.warmup import KERNEL_GROUPS, _compile_group
 
     assert main(["info", "--compile"]) == 0
     assert "kernels compiled or loaded from the cache in" in capsys.readouterr().out
+    # the groups a child process compiled come from the disk cache in this process
+    for group in KERNEL_GROUPS:
+        _compile_group(group)
     # the batch loop in both forms and the step-by-step runner's kernels hold machine code
     for kernel in (_numba_loop(static_ls=True), _numba_loop(static_ls=False), _substep, row_band):
         assert kernel.signatures
+    for kernel in (_numba_loop(static_ls=False), _substep, row_band):
+        assert not kernel.stats.cache_misses  # loaded, not compiled here
+
+
+def test_compile_kernels_refuses_a_bad_process_count():
+    from muarc.sim.warmup import compile_kernels
+
+    for bad in (0, -1, 1.5, True, "2"):
+        with pytest.raises(MuarcInputError, match=r"processes: expected an integer >= 1, got"):
+            compile_kernels(processes=bad)
 
 
 def test_no_command_prints_help(capsys):

@@ -28,9 +28,13 @@ def run(args: argparse.Namespace) -> int:
         print(f"{name:<11} {ver}")
     print(f"simulator kernel: {kernel_status()}")
     if args.compile:
+        import os
+
         from muarc.sim.warmup import compile_kernels
 
-        print(f"kernels compiled or loaded from the cache in {compile_kernels():.1f} s")
+        # numba compiles in one thread: a second core compiles the other half side by side
+        took = compile_kernels(processes=min(2, os.cpu_count() or 1))
+        print(f"kernels compiled or loaded from the cache in {took:.1f} s")
     return 0
 
 
