@@ -70,8 +70,9 @@ def test_cross_check_against_slicot_sb10yd():
 )
 def test_fits_are_stable_and_minimum_phase(knots, order):
     # random smooth positive magnitude curve (spline through log knots); a flat curve is
-    # test_flat_magnitude_fit_keeps_its_order (its pairs cancel exactly)
-    assume(len(set(knots)) > 1)
+    # test_flat_magnitude_fit_keeps_its_order: the fit starts each pole/zero pair as a
+    # cancelling pair, and a curve flat to within 0.1 % gives them nothing to move for
+    assume(max(knots) - min(knots) > 1e-3)
     xk = np.linspace(np.log(W[0]), np.log(W[-1]), len(knots))
     mag = np.exp(np.interp(np.log(W), xk, knots))
     f = fit_magnitude(W, mag, order)
