@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import control as ct
 import numpy as np
@@ -231,8 +232,18 @@ class DiscreteLTI:
 
     def output(self, x: np.ndarray, w: float) -> float:
         """Controller output ``u = C x + D w``."""
-        return float(self.C @ x) + self.D * w
+        cx = self.C.dot(x) if self._blas_dot else self.C @ x
+        return float(cx) + self.D * w
 
     def update(self, x: np.ndarray, w: float, excess: float = 0.0) -> np.ndarray:
         """Next state for input ``w`` and saturation excess ``u_app - u_cmd``."""
-        return self.A @ x + self.B * w + self.Baw * excess
+        ax = self.A.dot(x) if self._blas_dot else self.A @ x
+        return ax + self.B * w + self.Baw * excess
+
+    @cached_property
+    def _blas_dot(self) -> bool:
+        # With two states or more, ``M.dot(v)`` makes the BLAS call of ``M @ v`` (the same
+        # dgemv, or for two vectors the same ddot loop, with the same arguments) at half the
+        # call overhead.  With one state ``dot`` multiplies the two entries directly where
+        # ``@`` adds the product to 0.0: a product -0.0 would come out as -0.0, not 0.0.
+        return self.n_states > 1
