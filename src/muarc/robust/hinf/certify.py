@@ -15,7 +15,7 @@ Numpy in, numpy out.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -23,7 +23,14 @@ from muarc.accurate import dot2
 from muarc.robust.errors import PartitionError
 from muarc.robust.genplant import lft_lower_arrays
 
-__all__ = ["LoopCertificate", "certify_loop", "loop_is_stable", "loop_norm", "sigma_max_refined"]
+__all__ = [
+    "LoopCertificate",
+    "certify_loop",
+    "loop_is_stable",
+    "loop_norm",
+    "refine_certificate",
+    "sigma_max_refined",
+]
 
 #: relative disagreement of the norm evaluations above which the peak is re-read accurately
 _RECHECK = 1e-6
@@ -51,6 +58,8 @@ class LoopCertificate:
         ``|achieved - sigma_max(G(j peak_omega))| / achieved``: how well the
         frequency response of this realisation can be evaluated (large for
         badly conditioned loops, whose norm is then only known to about this).
+    peak_omega_equil : float
+        Peak frequency of the second AB13DD evaluation (with state equilibration).
     """
 
     stable: bool
@@ -59,6 +68,7 @@ class LoopCertificate:
     peak_omega: float
     arrays: tuple | None
     spread: float = 0.0
+    peak_omega_equil: float = field(default=np.nan, repr=False)
 
     def within(self, gamma: float, rtol: float) -> bool:
         """Stable and ``achieved <= gamma (1 + rtol)``."""
@@ -375,14 +385,46 @@ def certify_loop(p_arrays, kk, ny: int, nu: int, refine: bool = False) -> LoopCe
         spread = max(spread, abs(g2 - nrm) / max(g2, nrm))
     elif not np.isfinite(g2):
         spread = np.inf
-    if refine and spread > _RECHECK:
-        # the evaluations disagree: AB13DD may have missed (or misread) the peak; a
-        # refined evaluation is a lower bound of the norm, so the certified value is
-        # at least that (a gamma must bound the loop it is returned with)
-        try:
-            ref = _refined_peak(cl, (w, w2))
-        except np.linalg.LinAlgError:
-            ref = nrm
-        if ref > nrm:
-            nrm, spread = ref, max(spread, (ref - nrm) / ref)
-    return LoopCertificate(True, mre, float(nrm), float(w), cl, float(spread))
+    cert = LoopCertificate(True, mre, float(nrm), float(w), cl, float(spread), float(w2))
+    return refine_certificate(cert) if refine else cert
+
+
+def refine_certificate(cert: LoopCertificate) -> LoopCertificate:
+    """The certificate ``certify_loop(..., refine=True)`` gives, from the plain one.
+
+    Parameters
+    ----------
+    cert : LoopCertificate
+        A certificate of :func:`certify_loop` with ``refine=False``.
+
+    Returns
+    -------
+    LoopCertificate
+        ``cert`` itself unless its norm evaluations disagree by more than 1e-6;
+        otherwise with ``achieved`` (and ``spread``) raised to the refined reading
+        of the peak where that is higher.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from muarc.robust.genplant import ss_arrays
+    >>> from muarc.robust.hinf.certify import certify_loop, refine_certificate
+    >>> P = ct.ss([[1.0]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
+    ...           [[0, 0, 0], [0, 0, 1.0], [0, 1.0, 0]])
+    >>> cert = certify_loop(ss_arrays(P), ss_arrays(-3.0), 1, 1)
+    >>> refine_certificate(cert) is cert  # a well-conditioned loop: nothing to re-read
+    True
+    """
+    nrm, spread = cert.achieved, cert.spread
+    if not (cert.stable and spread > _RECHECK):
+        return cert
+    # the evaluations disagree: AB13DD may have missed (or misread) the peak; a
+    # refined evaluation is a lower bound of the norm, so the certified value is
+    # at least that (a gamma must bound the loop it is returned with)
+    try:
+        ref = _refined_peak(cert.arrays, (cert.peak_omega, cert.peak_omega_equil))
+    except np.linalg.LinAlgError:
+        ref = nrm
+    if not ref > nrm:
+        return cert
+    return replace(cert, achieved=float(ref), spread=float(max(spread, (ref - nrm) / ref)))

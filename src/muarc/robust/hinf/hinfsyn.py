@@ -50,7 +50,7 @@ from muarc.robust.errors import (
     RobustInputError,
     RobustTypeError,
 )
-from muarc.robust.hinf.certify import certify_loop
+from muarc.robust.hinf.certify import certify_loop, refine_certificate
 from muarc.robust.hinf.regularize import EPS_SCHEDULE, augment, plan_regularization
 from muarc.robust.hinf.riccati_solver import prepare_problem, regularity_defects
 from muarc.robust.hinf.search import CERT_RTOL
@@ -248,7 +248,7 @@ def hinfsyn(
         else:
             cand = regular_solve(orig, orig, ny, nu, method, shift, balance, gamma_tol, gmin,
                                   gmax, history, notes)  # fmt: skip
-    _certify(cand, orig, ny, nu, gamma_tol, notes)
+    _certify(cand, gamma_tol, notes)
     cl = cand.cert.arrays
     diag.update(
         {
@@ -318,14 +318,16 @@ def _singular_solve(orig, ny, nu, defects, method, shift, balance, gamma_tol, gm
     return cand
 
 
-def _certify(cand, orig, ny, nu, gamma_tol: float, notes: list[str]) -> None:
+def _certify(cand, gamma_tol: float, notes: list[str]) -> None:
     """Refuse an unstable loop; re-read the loop's peak and raise the level to it if above."""
     if not cand.cert.stable:
         raise HinfNumericalError(
             f"controller at gamma = {cand.level:.6g} leaves the closed loop unstable "
             f"(max Re pole {cand.cert.max_real_pole:.3g}); shift = {cand.shift:.3g}"
         )
-    cert = certify_loop(orig, cand.kk, ny, nu, refine=True)
+    # the candidate's certificate is of its loop on the original plant: only the
+    # refined re-reading of a disputed peak is left to do
+    cert = refine_certificate(cand.cert)
     if cert.stable and cert.achieved > cand.level:
         # the refined reading of the loop's peak is above the level: the level is the
         # loop's norm (a gamma bounds the loop it is returned with)

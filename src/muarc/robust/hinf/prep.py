@@ -132,8 +132,8 @@ def shift_jw_poles(a, shift):
         eps = float(shift)
         if not np.isfinite(eps) or eps < 0:
             raise RobustInputError(f"shift must be None or a finite float >= 0, got {shift!r}")
-    if n == 0:
-        return a, 0.0, ()
+    if n == 0 or (shift is not None and eps == 0.0):
+        return a, 0.0, ()  # nothing to move, or asked not to move anything
     ev, on = jw_axis_mask(a)
     if not on.any():
         return a, 0.0, ()
@@ -143,8 +143,6 @@ def shift_jw_poles(a, shift):
         nz = nz[nz > 1e-8 * anorm]
         base = float(nz.min()) if nz.size else max(float(np.abs(ev).max()), 1.0)
         eps = 1e-3 * base
-    elif eps == 0.0:
-        return a, 0.0, ()
     flagged = ev[on]
 
     def sel(re, im):

@@ -99,10 +99,10 @@ def ric_stable(H: np.ndarray, jw_tol: float = 1e-9, cond_max: float = 1e12) -> R
         return RicResult(None, False, "Hamiltonian not finite", 0.0)
     # Diagonal similarity balancing Hb = S^-1 H S (no permutation): plants mixing
     # um and N scales give ||H|| ~ 1e10 while their eigenvalues are O(1e5).
-    hb, (sc, _) = sla.matrix_balance(H, permute=False, separate=True)
-    hn = np.linalg.norm(hb, 1)
+    hb, sc = _balance(H)
+    hn = np.abs(hb).sum(axis=0).max()  # ||Hb||_1
     try:
-        T, U, sdim = sla.schur(hb, output="real", sort="lhp")
+        T, U, sdim = _schur_lhp(hb)
     except (np.linalg.LinAlgError, ValueError):  # reordering failed: eigenvalues near jw axis
         return RicResult(None, False, "Hamiltonian has imaginary-axis eigenvalues", 0.0)
     ev = _quasi_tri_eigs(T)
@@ -113,21 +113,71 @@ def ric_stable(H: np.ndarray, jw_tol: float = 1e-9, cond_max: float = 1e12) -> R
     # basis of the stable subspace of H, re-orthonormalised after unscaling
     q, _ = np.linalg.qr(sc[:, None] * U[:, :n])
     u11, u21 = q[:n], q[n:]
-    if np.linalg.cond(u11) > cond_max:
+    if _cond2(u11) > cond_max:
         return RicResult(None, False, "stable subspace not complementary (U11 singular)", mar)
     X = np.linalg.solve(u11.T, u21.T).T
     X = 0.5 * (X + X.T)
     # PSD test in symplectically scaled coordinates diag(d, 1/d), d = sqrt(s1 / s2):
     # V1^T V2 = V1^T X' V1 with X' = D X D (a congruence: same inertia as X)
     d = np.sqrt(sc[:n] / sc[n:])
-    qs, _ = np.linalg.qr((sc / np.r_[d, 1.0 / d])[:, None] * U[:, :n])
+    qs, _ = np.linalg.qr((sc / np.concatenate((d, 1.0 / d)))[:, None] * U[:, :n])
     m = qs[:n].T @ qs[n:]
-    asym = float(np.linalg.norm(m - m.T, 2))
+    asym = float(np.linalg.svd(m - m.T, compute_uv=False)[0])  # ||m - m^T||_2
     psd_margin = float(np.linalg.eigvalsh(0.5 * (m + m.T))[0])
     # accuracy of the basis: observed loss of the Lagrangian property, and the
     # first-order subspace perturbation bound eps ||Hb|| / gap
     psd_tol = min(1e-6, max(1e-10, 10.0 * asym, 10.0 * _EPS * hn / max(mar, 1e-300)))
     return RicResult(X, True, "", mar, psd_margin, psd_tol)
+
+
+def _balance(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``sla.matrix_balance(h, permute=False, separate=True)`` of a finite real ``h``:
+    the same LAPACK call (xGEBAL, scaling only), without the wrapper's checks."""
+    if h.dtype != np.float64:
+        hb, (sc, _) = sla.matrix_balance(h, permute=False, separate=True)
+        return hb, sc
+    hb, lo, hi, ps, info = _GEBAL(h, scale=True, permute=False, overwrite_a=False)
+    if info < 0:
+        raise ValueError(f"xGEBAL: illegal value in argument {-info}")
+    sc = np.ones_like(ps, dtype=float)
+    sc[lo : hi + 1] = ps[lo : hi + 1]
+    return hb, sc
+
+
+def _schur_lhp(hb: np.ndarray):
+    """``sla.schur(hb, output="real", sort="lhp")`` of a real ``hb``: the same LAPACK
+    call (xGEES with its optimal workspace, which depends on the order only, so it is
+    asked once per order)."""
+    n = hb.shape[0]
+    if hb.dtype != np.float64 or not np.isfinite(hb).all():
+        return sla.schur(hb, output="real", sort="lhp")
+    lwork = _GEES_LWORK.get(n)
+    if lwork is None:
+        lwork = _GEES_LWORK[n] = _GEES(lambda x: None, hb, lwork=-1)[-2][0].real.astype(np.int_)
+    t, sdim, _, _, z, _, info = _GEES(_lhp, hb, lwork=lwork, overwrite_a=False, sort_t=1)
+    if info < 0:
+        raise ValueError(f"xGEES: illegal value in argument {-info}")
+    if info > 0:
+        raise np.linalg.LinAlgError(f"xGEES failed (info = {info})")
+    return t, z, sdim
+
+
+def _cond2(m: np.ndarray):
+    """``np.linalg.cond(m)`` (2-norm) of a square ``m``, by the same SVD."""
+    s = np.linalg.svd(m, compute_uv=False)
+    with np.errstate(all="ignore"):
+        kappa = s[0] / s[-1]
+    if np.isnan(kappa) and not np.isnan(m).any():
+        kappa = np.inf  # 0 / 0: a zero matrix, as np.linalg.cond reads it
+    return kappa
+
+
+def _lhp(x, y=None):
+    return x.real < 0.0
+
+
+_GEBAL, _GEES = sla.get_lapack_funcs(("gebal", "gees"), (np.zeros((1, 1)),))
+_GEES_LWORK: dict[int, np.integer] = {}
 
 
 def _quasi_tri_eigs(T: np.ndarray) -> np.ndarray:

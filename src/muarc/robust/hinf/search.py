@@ -127,18 +127,22 @@ def gamma_search(
 
     def test(g: float) -> bool:
         ok, why, kk, info = solve(g)
+        cert = None
         if ok:
-            stable, mre = loop_is_stable(p_orig, kk, ny, nu)
+            if verify_norm:
+                # the certificate forms the loop and its poles once for both checks
+                cert = certify_loop(p_orig, kk, ny, nu)
+                stable, mre = bool(cert.max_real_pole < 0), cert.max_real_pole
+            else:
+                stable, mre = loop_is_stable(p_orig, kk, ny, nu)
             if not stable:
                 ok, why = False, f"controller does not stabilise the plant (max Re {mre:.3g})"
-            elif verify_norm:
-                cert = certify_loop(p_orig, kk, ny, nu)
-                if not cert.within(g, CERT_RTOL):
-                    ok, why = False, f"its loop reaches {cert.achieved:.6g} > gamma"
+            elif cert is not None and not cert.within(g, CERT_RTOL):
+                ok, why = False, f"its loop reaches {cert.achieved:.6g} > gamma"
         history.append((float(g), bool(ok)))
         reasons[g] = why
         if ok:
-            cache[g] = (kk, info)
+            cache[g] = (kk, info, cert)
         return ok
 
     lo = max(float(lo), float(floor))
@@ -205,8 +209,9 @@ def _verified_level(test, cache, p_orig, ny, nu, hi, gamma_tol, name, notes):
 
     Returns ``(hi, kk, info, cert)`` of the kept controller.
     """
-    kk, info = cache[hi]
-    cert = certify_loop(p_orig, kk, ny, nu)
+    kk, info, cert = cache[hi]
+    if cert is None:
+        cert = certify_loop(p_orig, kk, ny, nu)
     # final verification; raise the level if the loop does not reach it
     step = 1.0 + 10.0 * gamma_tol
     g = hi
@@ -216,8 +221,9 @@ def _verified_level(test, cache, p_orig, ny, nu, hi, gamma_tol, name, notes):
         g = max(g * step, cert.achieved if np.isfinite(cert.achieved) else 0.0)
         if not test(g):
             continue
-        kk2, info2 = cache[g]
-        cert2 = certify_loop(p_orig, kk2, ny, nu)
+        kk2, info2, cert2 = cache[g]
+        if cert2 is None:
+            cert2 = certify_loop(p_orig, kk2, ny, nu)
         if cert2.stable and (not cert.stable or max(g, cert2.achieved) < max(hi, cert.achieved)):
             notes.append(
                 f"{name}: loop at gamma {hi:.6g} reached {cert.achieved:.6g}; "

@@ -153,11 +153,25 @@ def _cand_from(out: SearchOutcome, pr: HinfProblem, gamma_tol: float, notes,
                      pr.parrott, dict(out.info), bound=min(bound, level))  # fmt: skip
 
 
+_S11_CACHE: dict[tuple, float] = {}
+
+
+def _p11_scale(orig, ny: int, nu: int) -> float:
+    """:func:`freq_scale` of P11 of ``orig``, kept per plant: every search of one
+    synthesis (each epsilon, shift and solver) asks for that of the same plant."""
+    key = (ny, nu, *((m.shape, m.dtype.str, m.tobytes()) for m in orig))
+    if key not in _S11_CACHE:
+        if len(_S11_CACHE) >= 16:
+            _S11_CACHE.clear()
+        nw, nz = orig[1].shape[1] - nu, orig[2].shape[0] - ny
+        _S11_CACHE[key] = freq_scale(orig[0], orig[1][:, :nw], orig[2][:nz], orig[3][:nz, :nw])
+    return _S11_CACHE[key]
+
+
 def _search(pr, method, orig, ny, nu, gamma_tol, gmin, gmax, history, notes, walk=10.0,
             max_up=1e12):  # fmt: skip
     lo = max(pr.parrott, gmin or 0.0)
-    nw, nz = orig[1].shape[1] - nu, orig[2].shape[0] - ny
-    s11 = freq_scale(orig[0], orig[1][:, :nw], orig[2][:nz], orig[3][:nz, :nw])
+    s11 = _p11_scale(orig, ny, nu)
     out = gamma_search(
         solver(pr, method), orig, ny, nu, name=method, lo=lo, gamma_max=gmax,
         gamma_tol=gamma_tol, verify_norm=method != "riccati", history=history,
@@ -277,24 +291,30 @@ def regular_solve(syn, orig, ny, nu, method, shift, balance, gamma_tol, gmin, gm
     if not cands:
         raise first_error
     best = min(cands, key=lambda c: c.level)
-    return _cross_check(best, method, syn, orig, ny, nu, balance, gamma_tol, gmin, history, notes)
+    # a problem prepared with shift 0 is the unshifted one the cross-check tests on (the
+    # jw-zero tests only decide whether it is returned at all)
+    pr0 = pr if first == 0.0 else None
+    return _cross_check(best, method, syn, orig, ny, nu, balance, gamma_tol, gmin, history,
+                        notes, pr0)  # fmt: skip
 
 
-def _cross_check(best, method, syn, orig, ny, nu, balance, gamma_tol, gmin, history,
-                 notes) -> Candidate:  # fmt: skip
+def _cross_check(best, method, syn, orig, ny, nu, balance, gamma_tol, gmin, history, notes,
+                 pr=None) -> Candidate:  # fmt: skip
     """One more test at the infeasible end ``lo`` of the bracket, on the unshifted plant.
 
     The other solver there (SLICOT SB10FD for the own test and vice versa;
     both after a jw shift, which can cost more than ``gamma_tol``); if it
     certifies a lower level, the search continues below with both solvers.
+    ``pr``: that plant already prepared (shift 0), if it is.
     """
     g = best.lo
     if not (g > best.floor and g > best.parrott * (1 + 1e-9) and np.isfinite(best.level)):
         return best
-    try:
-        pr = prepare_problem(syn, ny, nu, 0.0, balance, check_jw=False)
-    except HinfAssumptionError:
-        return best
+    if pr is None:
+        try:
+            pr = prepare_problem(syn, ny, nu, 0.0, balance, check_jw=False)
+        except HinfAssumptionError:
+            return best
     other = "both" if best.shift > 0 else ("slycot" if method == "riccati" else "riccati")
     ok, _, kk, _ = solver(pr, other)(g)
     if not ok:
@@ -461,13 +481,12 @@ def regularized_solve(orig, ny, nu, defects, method, shift, balance, gamma_tol, 
     """
     reg, bal = plan_regularization(orig, ny, nu, defects)
     trail: list[tuple[float, float, float]] = []
-    nw, nz = orig[1].shape[1] - nu, orig[2].shape[0] - ny
     ctx = {
         "aug": lambda rel: augment(bal, ny, nu, reg, rel),
         "args": (orig, ny, nu, method, shift, balance, gamma_tol, gmin),
         "history": history,
         "gmax": gmax,
-        "floor": 1e-9 * freq_scale(orig[0], orig[1][:, :nw], orig[2][:nz], orig[3][:nz, :nw]),
+        "floor": 1e-9 * _p11_scale(orig, ny, nu),
     }
     best, limit = _continuation(EPS_SCHEDULE, ctx, trail, None, gamma_tol, notes)
     if best is not None and trail and best.level >= trail[0][1] and gmax is None:
