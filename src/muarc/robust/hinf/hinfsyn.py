@@ -43,6 +43,7 @@ from typing import Any
 import control as ct
 import numpy as np
 
+from muarc.blas_threads import one_blas_thread
 from muarc.robust.errors import (
     HinfAssumptionError,
     HinfInfeasibleError,
@@ -162,6 +163,7 @@ def _plant(P, nmeas, ncont):
 # ---------------------------------------------------------------------------
 # public API
 # ---------------------------------------------------------------------------
+@one_blas_thread()  # many small Riccati, Schur and norm problems: a second BLAS thread only spins
 def hinfsyn(
     P,
     nmeas: int | None = None,
