@@ -48,6 +48,26 @@ def _thin_log_minor_ticks(fig) -> None:
 #: resolution of every report figure (dots per inch)
 DPI = 110
 
+#: zlib level of the PNGs: level 6 (the default) spends about twice the encoding time
+#: for files about a tenth smaller; the pixels are the same
+PNG_COMPRESS_LEVEL = 3
+
+#: the mathtext parser of the first renderer of each type, kept for every later one
+_MATHTEXT_PARSERS: dict[type, object] = {}
+
+
+def _share_mathtext_parser(renderer) -> None:
+    """Give ``renderer`` the mathtext parser of the first renderer of its type.
+
+    Each Agg renderer makes a parser of its own, whose parse cache therefore starts
+    empty for every figure: every log axis' labels (``10^k``) are parsed again, the
+    largest single cost of measuring their text.  The cache is keyed by the string,
+    the resolution and the font, so a shared one returns the same glyphs.
+    """
+    parser = getattr(renderer, "mathtext_parser", None)
+    if parser is not None:
+        renderer.mathtext_parser = _MATHTEXT_PARSERS.setdefault(type(renderer), parser)
+
 
 def _save(fig, path: Path) -> Path:
     from matplotlib.layout_engine import PlaceHolderLayoutEngine
@@ -55,13 +75,17 @@ def _save(fig, path: Path) -> Path:
     path = Path(path)
     _thin_log_minor_ticks(fig)
     fig.set_dpi(DPI)  # the layout is computed at the resolution savefig draws with
+    # the renderer of this size and resolution serves the layout and savefig's draw
+    _share_mathtext_parser(fig.canvas.get_renderer())
     engine = fig.get_layout_engine()
     if engine is not None and not isinstance(engine, PlaceHolderLayoutEngine):
         # the layout, then a plain save: with an engine set, savefig draws the whole
         # figure once more only to run it (same pixels)
         engine.execute(fig)
         fig.set_layout_engine(None)
-    fig.savefig(path, dpi=DPI)
+    png = path.suffix.lower() == ".png"
+    kwargs = {"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} if png else {}
+    fig.savefig(path, dpi=DPI, **kwargs)
     _plt().close(fig)
     return path
 
