@@ -28,20 +28,22 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import partial
 
 import control as ct
 import numpy as np
-from scipy.optimize import least_squares
 
 from muarc.errors import MuarcError
 from muarc.robust.blocks import BlockStructure
 from muarc.robust.dk.dfit_kernels import (
-    LN_ZETA_MAX,
-    LN_ZETA_MIN,
-    ROOT_BAND,
+    GrowthCache,
     build_sections,
+    fit_error,
     grow_order,
     logmag_and_jac,
+    normalised,
+    refine_fit,
+    response,
 )
 
 __all__ = [
@@ -55,6 +57,10 @@ __all__ = [
     "refit_d_scales",
     "scaled_peak",
 ]
+
+
+#: order growths already run (the same data are fitted again by D-K iterations)
+_GROWTHS = GrowthCache()
 
 
 class DFitError(MuarcError, ValueError):
@@ -96,11 +102,7 @@ class MagnitudeFit:
 
     def __call__(self, omega: np.ndarray) -> np.ndarray:
         """Complex response D(jω) on ``omega`` (rad/s), from the sections (fast)."""
-        s = 1j * np.asarray(omega, dtype=float)
-        out = np.full(s.shape, self.gain, dtype=complex)
-        for num, den in self._sections:
-            out *= np.polyval(num, s) / np.polyval(den, s)
-        return out
+        return response(self.gain, self._sections, omega)
 
 
 def _cascade(k: float, secs: list, invert: bool) -> ct.StateSpace:
@@ -175,16 +177,19 @@ def fit_magnitude(
     if isinstance(order, bool) or int(order) != order or order < 0:
         raise DFitError(f"order must be an integer >= 0, found {order!r}")
     w = _checked_weights(weights, omega)
+    wc, x, y = normalised(omega, magnitude)
     path = _magnitude_path(omega, magnitude, int(order), w, n_starts)
     if tol is None:
         *_, last = path
-        return last
-    best_fit = None
-    for f in path:  # the order search of the caller, one growth for all orders
-        best_fit = f if best_fit is None or f.fit_error < best_fit.fit_error else best_fit
-        if f.fit_error <= tol:
-            return f
-    return best_fit
+        return _make_fit(last, int(order), wc, x, y, w)
+    best, best_err = None, np.inf
+    for n, th in enumerate(path):  # the order search of the caller, one growth for all orders
+        err = fit_error(logmag_and_jac(th, n, x)[0] - y, w)
+        if best is None or err < best_err:
+            best, best_err = (th, n), err
+        if err <= tol:
+            return _make_fit(th, n, wc, x, y, w)
+    return _make_fit(*best, wc, x, y, w)
 
 
 def _checked_weights(weights, omega: np.ndarray) -> np.ndarray:
@@ -194,67 +199,42 @@ def _checked_weights(weights, omega: np.ndarray) -> np.ndarray:
     return w
 
 
-def _refine(th0: np.ndarray, n: int, x: np.ndarray, y: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Weighted least-squares log-magnitude fit of order n from the parameters th0."""
-    if n == 0:
-        return np.array([np.sum(w * w * y) / np.sum(w * w)])
-    lo, hi = np.log(x.min() / ROOT_BAND), np.log(x.max() * ROOT_BAND)
-    lb = np.full(th0.size, lo)
-    ub = np.full(th0.size, hi)
-    j = 1 + 2 * (n % 2)
-    lb[j:] = np.tile([lo, LN_ZETA_MIN], 2 * (n // 2))  # (ln ω₀, ln ζ) pairs
-    ub[j:] = np.tile([hi, LN_ZETA_MAX], 2 * (n // 2))
-    lb[0], ub[0] = -np.inf, np.inf
-    th0 = np.clip(th0, lb + 1e-9, ub - 1e-9)
-
-    last: list = [None, None]  # the Jacobian is asked for where the residual just was
-
-    def kernel(th: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        if last[0] is None or not np.array_equal(last[0], th):
-            last[:] = th.copy(), logmag_and_jac(th, n, x)
-        return last[1]
-
-    def resid(th: np.ndarray) -> np.ndarray:
-        return w * (kernel(th)[0] - y)
-
-    sol = least_squares(resid, th0, jac=lambda th: w[:, None] * kernel(th)[1], bounds=(lb, ub),
-                        method="trf", max_nfev=200, x_scale=1.0)  # fmt: skip
-    return sol.x
-
-
 def _magnitude_path(omega, magnitude, order: int, w, n_starts: int):
-    """The fits of orders 0, 1, …, ``order`` along one growth (checked data).
+    """The parameters of the fits of orders 0, 1, …, ``order`` along one growth.
 
     Order n + 1 starts from the order-n parameters times a cancelling pair, so
     every order costs one growth step, and the order-n fit is the same whatever
-    the largest order asked for.
+    the largest order asked for.  The growth is deterministic in the (checked)
+    data, so the parameters found are kept for the same data (``_GROWTHS``: D-K
+    iterations and order searches fit the same magnitudes again).
     """
-    y = np.log(magnitude)
-    wc = float(np.sqrt(omega.min() * omega.max()))
-    x = omega / wc
-
-    def resid(th: np.ndarray, n: int) -> np.ndarray:
-        return w * (logmag_and_jac(th, n, x)[0] - y)
-
-    def refine(th0: np.ndarray, n: int) -> np.ndarray:
-        return _refine(th0, n, x, y, w)
-
-    theta = refine(np.zeros(1), 0)
+    _, x, y = normalised(omega, magnitude)
+    thetas = _GROWTHS.get(omega, magnitude, w, n_starts)
     for n in range(order + 1):
-        yield _make_fit(theta, n, wc, x, y, w)
-        if n == order:
-            return
-        r = resid(theta, n)
-        # candidate frequencies: worst residual, then log-spread over the band
-        cand = [float(x[np.argmax(np.abs(r))])]
-        cand += list(np.geomspace(x.min(), x.max(), max(n_starts - 1, 1) + 2)[1:-1])
-        best, best_cost = None, np.inf
-        for q in cand[: max(n_starts, 1)]:
-            th = refine(grow_order(theta, n, q), n + 1)
-            cost = float(np.sum(resid(th, n + 1) ** 2))
-            if cost < best_cost:
-                best, best_cost = th, cost
-        theta = best
+        if len(thetas) == n:
+            th = refine_fit(np.zeros(1), 0, x, y, w) if n == 0 else None
+            th = _grown(thetas[n - 1], n - 1, x, y, w, n_starts) if n else th
+            _GROWTHS.put(thetas, n, th)
+        yield thetas[n]
+
+
+def _grown(theta: np.ndarray, n: int, x, y, w, n_starts: int) -> np.ndarray:
+    """Order n + 1 from the order-n parameters: the best refined cancelling pair."""
+
+    def resid(th: np.ndarray, order: int) -> np.ndarray:
+        return w * (logmag_and_jac(th, order, x)[0] - y)
+
+    r = resid(theta, n)
+    # candidate frequencies: worst residual, then log-spread over the band
+    cand = [float(x[np.argmax(np.abs(r))])]
+    cand += list(np.geomspace(x.min(), x.max(), max(n_starts - 1, 1) + 2)[1:-1])
+    best, best_cost = None, np.inf
+    for q in cand[: max(n_starts, 1)]:
+        th = refine_fit(grow_order(theta, n, q), n + 1, x, y, w)
+        cost = float(np.sum(resid(th, n + 1) ** 2))
+        if cost < best_cost:
+            best, best_cost = th, cost
+    return best
 
 
 def _make_fit(theta, order, wc, x, y, w) -> MagnitudeFit:
@@ -268,7 +248,7 @@ def _make_fit(theta, order, wc, x, y, w) -> MagnitudeFit:
         system=sysd,
         inverse=_cascade(k, secs, invert=True),
         order=order,
-        fit_error=float(np.sqrt(np.sum((w * err) ** 2) / np.sum(w * w))),
+        fit_error=fit_error(err, w),
         max_log_error=float(np.max(np.abs(err))),
         gain=k,
         zeros=zeros,
@@ -434,7 +414,7 @@ def refit_d_scales(
         y = np.log(d[:, i])
         th0 = np.asarray(f0._theta) if f0._theta else np.zeros(1)
         n = f0.order if f0._theta else 0
-        fits.append(_make_fit(_refine(th0, n, x, y, w), n, wc, x, y, w))
+        fits.append(_make_fit(refine_fit(th0, n, x, y, w), n, wc, x, y, w))
     return _d_scale_fit(fits, omega, bs, M)
 
 
@@ -586,12 +566,23 @@ def fit_d_scales_auto(
         _check_data(omega, d[:, i])
     # one growth per block for all orders (order n is the same fit whatever max_order is)
     paths = [_magnitude_path(omega, d[:, i], max_order, w, 4) for i in range(bs.nblocks - 1)]
+    wc = normalised(omega, d[:, 0])[0]
     target = (1.0 + tol) * float(np.max(mu_upper))
     best = None
-    for _ in range(max_order + 1):
-        f = _d_scale_fit([next(p) for p in paths], omega, bs, M)
-        if best is None or f.scaled_peak < best.scaled_peak * (1.0 - 1e-9):
-            best = f
-        if f.scaled_peak <= target:
-            return f
-    return best
+    unit = partial(response, 1.0, ())
+    for n in range(max_order + 1):
+        thetas = [next(p) for p in paths]
+        # the peak needs the responses only: the systems are built for the order returned
+        resp = [partial(response, *build_sections(th, n, wc)) for th in thetas]
+        peak = scaled_peak(M, omega, bs, [*resp, unit])
+        if best is None or peak < best[0] * (1.0 - 1e-9):
+            best = (peak, n, thetas)
+        if peak <= target:
+            break
+    else:
+        _, n, thetas = best
+    fits = []
+    for i, th in enumerate(thetas):
+        _, x, y = normalised(omega, d[:, i])
+        fits.append(_make_fit(th, n, wc, x, y, w))
+    return _d_scale_fit(fits, omega, bs, M)

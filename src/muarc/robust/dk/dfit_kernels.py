@@ -7,15 +7,24 @@ and the growth of the order by a cancelling pole/zero pair.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
+
 import numpy as np
+from scipy.optimize import least_squares
 
 __all__ = [
+    "GrowthCache",
     "LN_ZETA_MAX",
     "LN_ZETA_MIN",
     "ROOT_BAND",
     "build_sections",
+    "fit_error",
     "grow_order",
     "logmag_and_jac",
+    "normalised",
+    "refine_fit",
+    "response",
 ]
 
 # bounds of the biquad damping ratio: roots of s² + 2ζω₀s + ω₀² stay within
@@ -123,3 +132,97 @@ def build_sections(theta: np.ndarray, order: int, wc: float) -> tuple[float, lis
         secs.append((num, den))
         j += 4
     return k, secs
+
+
+class GrowthCache:
+    """Parameters of the order growths already run, per data set (least recently used out).
+
+    The growth of a fit is a deterministic function of the frequencies, the
+    magnitudes, the weights and the number of starts, so the same data need not
+    be fitted twice.  ``get`` returns the list of the parameters of orders
+    0, 1, … found so far for the data (empty the first time), ``put`` adds the
+    next order's parameters (read-only, so that no caller can change them).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.dk.dfit_kernels import GrowthCache
+    >>> cache, w = GrowthCache(2), np.ones(3)
+    >>> cache.put(cache.get(w, w, w, 4), 0, np.zeros(1))
+    >>> len(cache.get(w, w, w, 4)), len(cache.get(w, 2 * w, w, 4))
+    (1, 0)
+    """
+
+    def __init__(self, size: int = 64) -> None:
+        self._size = size
+        self._paths: OrderedDict[tuple, list[np.ndarray]] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(
+        self, omega: np.ndarray, magnitude: np.ndarray, w: np.ndarray, n_starts: int
+    ) -> list[np.ndarray]:
+        key = (omega.size, int(n_starts), omega.tobytes(), magnitude.tobytes(), w.tobytes())
+        with self._lock:
+            path = self._paths.pop(key, [])
+            self._paths[key] = path
+            while len(self._paths) > self._size:
+                self._paths.popitem(last=False)
+        return path
+
+    def put(self, path: list[np.ndarray], order: int, theta: np.ndarray) -> None:
+        theta = np.array(theta, dtype=float)
+        theta.setflags(write=False)
+        with self._lock:
+            # another consumer of the same data may have grown this order already
+            # (to the same parameters: the growth is deterministic)
+            if len(path) == order:
+                path.append(theta)
+
+
+def response(gain: float, sections, omega: np.ndarray) -> np.ndarray:
+    """D(jω) of a gain and (num, den) sections in s."""
+    s = 1j * np.asarray(omega, dtype=float)
+    out = np.full(s.shape, gain, dtype=complex)
+    for num, den in sections:
+        out *= np.polyval(num, s) / np.polyval(den, s)
+    return out
+
+
+def normalised(omega: np.ndarray, magnitude: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Centre frequency w_c, normalised frequencies ω/w_c and log-magnitudes of the data."""
+    wc = float(np.sqrt(omega.min() * omega.max()))
+    return wc, omega / wc, np.log(magnitude)
+
+
+def fit_error(err: np.ndarray, w: np.ndarray) -> float:
+    """Weighted RMS of the log-magnitude errors ``err``."""
+    return float(np.sqrt(np.sum((w * err) ** 2) / np.sum(w * w)))
+
+
+def refine_fit(th0: np.ndarray, n: int, x: np.ndarray, y: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Weighted least-squares log-magnitude fit of order n from the parameters th0."""
+    if n == 0:
+        return np.array([np.sum(w * w * y) / np.sum(w * w)])
+    lo, hi = np.log(x.min() / ROOT_BAND), np.log(x.max() * ROOT_BAND)
+    lb = np.full(th0.size, lo)
+    ub = np.full(th0.size, hi)
+    j = 1 + 2 * (n % 2)
+    lb[j:] = np.tile([lo, LN_ZETA_MIN], 2 * (n // 2))  # (ln ω₀, ln ζ) pairs
+    ub[j:] = np.tile([hi, LN_ZETA_MAX], 2 * (n // 2))
+    lb[0], ub[0] = -np.inf, np.inf
+    th0 = np.clip(th0, lb + 1e-9, ub - 1e-9)
+
+    last: list = [None, None]  # the Jacobian is asked for where the residual just was
+
+    def kernel(th: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # (th the same length as the cached point: elementwise == is np.array_equal)
+        if last[0] is None or not (last[0] == th).all():
+            last[:] = th.copy(), logmag_and_jac(th, n, x)
+        return last[1]
+
+    def resid(th: np.ndarray) -> np.ndarray:
+        return w * (kernel(th)[0] - y)
+
+    sol = least_squares(resid, th0, jac=lambda th: w[:, None] * kernel(th)[1], bounds=(lb, ub),
+                        method="trf", max_nfev=200, x_scale=1.0)  # fmt: skip
+    return sol.x

@@ -90,41 +90,45 @@ def batched_bfgs(
             break
         idx = np.nonzero(active)[0]
         gi = g[idx]
-        d = -np.einsum("wij,wj->wi", H[idx], gi)
+        Hi = H[idx]
+        d = -np.einsum("wij,wj->wi", Hi, gi)
         slope = np.einsum("wi,wi->w", gi, d)
         bad = slope >= 0
         if bad.any():  # not a descent direction: reset to steepest descent
             d[bad] = -gi[bad]
             slope[bad] = -np.einsum("wi,wi->w", gi[bad], gi[bad])
-            H[idx[bad]] = np.eye(P)
+            H[idx[bad]] = Hi[bad] = np.eye(P)
         nrm = np.max(np.abs(d), axis=1)
         t = np.minimum(1.0, max_step / np.maximum(nrm, 1e-300))
         acc = np.zeros(idx.size, dtype=bool)
+        thi, phii = th[idx], phi[idx]
         for _ls in range(40):
             todo = np.nonzero(~acc)[0]
             if todo.size == 0:
                 break
-            trial = th[idx[todo]] + t[todo, None] * d[todo]
+            trial = thi[todo] + t[todo, None] * d[todo]
             ph, _, _ = fun(idx[todo], trial, False)
-            ok = ph <= phi[idx[todo]] + 1e-4 * t[todo] * slope[todo]
+            ok = ph <= phii[todo] + 1e-4 * t[todo] * slope[todo]
             acc[todo[ok]] = True
             t[todo[~ok]] *= 0.5
         step = (t * acc)[:, None] * d
-        th_new = th[idx] + step
+        th_new = thi + step
         phn, vn, gn = fun(idx, th_new, True)
         y = gn - gi
         sy = np.einsum("wi,wi->w", step, y)
-        upd = sy > 1e-14 * np.maximum(
-            np.linalg.norm(step, axis=1) * np.linalg.norm(y, axis=1), 1e-300
+        # (the Euclidean row norms, as np.linalg.norm(·, axis=1) computes them)
+        nrm_sy = np.sqrt(np.add.reduce(step * step, axis=1)) * np.sqrt(
+            np.add.reduce(y * y, axis=1)
         )
+        upd = sy > 1e-14 * np.maximum(nrm_sy, 1e-300)
         if upd.any():
             rho = 1.0 / sy[upd]
             V = eye - rho[:, None, None] * np.einsum("wi,wj->wij", step[upd], y[upd])
-            Hn = V @ H[idx[upd]] @ V.transpose(0, 2, 1) + rho[:, None, None] * np.einsum(
+            Hn = V @ Hi[upd] @ V.transpose(0, 2, 1) + rho[:, None, None] * np.einsum(
                 "wi,wj->wij", step[upd], step[upd]
             )
             H[idx[upd]] = Hn
-        dec = phi[idx] - phn
+        dec = phii - phn
         th[idx] = th_new
         phi[idx] = phn
         g[idx] = gn

@@ -55,6 +55,36 @@ class _XGParam:
                         self.g_entries.append((i, "im", p, q))
         self.nl = len(self.l_entries)
         self.size = self.nl + len(self.g_entries)
+        self._index()
+
+    def _index(self) -> None:
+        """θ columns and matrix positions of each kind of entry (one scatter per kind).
+
+        Every position is written by one kind at a time, in the order of the entry
+        lists (real part, then j times the imaginary part): the same numbers as the
+        entry-by-entry loops.
+        """
+        bs = self.bs
+
+        def columns(entries, block, kind, offset=0):
+            sel = [(offset + j, p, q) for j, (i, k, p, q) in enumerate(entries)
+                   if kind == k and block in (None, i)]  # fmt: skip
+            return tuple(np.array([e[c] for e in sel], dtype=int) for c in range(3))
+
+        kinds = ("d", "re", "im")
+        self._l_idx = [
+            {kind: columns(self.l_entries, i, kind) for kind in kinds} for i in range(bs.nblocks)
+        ]
+        si = np.array([bs.in_slices[i].start for i, *_ in self.g_entries], dtype=int)
+        so = np.array([bs.out_slices[i].start for i, *_ in self.g_entries], dtype=int)
+        self._g_idx = {}
+        for kind in kinds:
+            c, p, q = columns(self.g_entries, None, kind)
+            r, o = si[c], so[c]
+            # G positions of entry (p, q) and of its mirror (q, p), then the positions
+            # of Q = M W (n × m) that its gradient reads
+            self._g_idx[kind] = (self.nl + c, r + p, o + q, r + q, o + p,
+                                 o + q, r + p, o + p, r + q)  # fmt: skip
 
     def _block_sizes(self) -> list[int]:
         return [b.rows if b.is_scalar else 1 for b in self.bs.blocks]
@@ -63,30 +93,28 @@ class _XGParam:
         """L_i (nw, k, k) lower triangular (k = 1 for full blocks)."""
         nw = th.shape[0]
         L = [np.zeros((nw, k, k), dtype=complex) for k in self._block_sizes()]
-        for j, (i, kind, p, q) in enumerate(self.l_entries):
-            if kind == "d":
-                L[i][:, p, p] = th[:, j]
-            elif kind == "re":
-                L[i][:, p, q] += th[:, j]
-            else:
-                L[i][:, p, q] += 1j * th[:, j]
+        for Li, idx in zip(L, self._l_idx, strict=True):
+            c, p, _ = idx["d"]
+            Li[:, p, p] = th[:, c]
+            c, p, q = idx["re"]
+            if c.size:
+                Li[:, p, q] += th[:, c]
+                c, p, q = idx["im"]
+                Li[:, p, q] += 1j * th[:, c]
         return L
 
     def g_matrix(self, th: np.ndarray) -> np.ndarray:
         """G (nw, Σr, Σc), Hermitian k×k on each real block."""
-        bs = self.bs
-        G = np.zeros((th.shape[0], *bs.delta_shape), dtype=complex)
-        for j, (i, kind, p, q) in enumerate(self.g_entries):
-            si, so = bs.in_slices[i], bs.out_slices[i]
-            v = th[:, self.nl + j]
-            if kind == "d":
-                G[:, si.start + p, so.start + p] = v
-            elif kind == "re":
-                G[:, si.start + p, so.start + q] += v
-                G[:, si.start + q, so.start + p] += v
-            else:
-                G[:, si.start + p, so.start + q] += 1j * v
-                G[:, si.start + q, so.start + p] -= 1j * v
+        G = np.zeros((th.shape[0], *self.bs.delta_shape), dtype=complex)
+        c, r, k, *_ = self._g_idx["d"]
+        G[:, r, k] = th[:, c]
+        c, r, k, r2, k2, *_ = self._g_idx["re"]
+        if c.size:
+            G[:, r, k] += th[:, c]
+            G[:, r2, k2] += th[:, c]
+            c, r, k, r2, k2, *_ = self._g_idx["im"]
+            G[:, r, k] += 1j * th[:, c]
+            G[:, r2, k2] -= 1j * th[:, c]
         return G
 
     def x_matrices(self, L: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -146,28 +174,34 @@ class _XGParam:
             for Ci, Li in zip(C, L, strict=True)
         ]
         g = np.zeros((P.shape[0], self.size))
-        for j, (i, kind, p, q) in enumerate(self.l_entries):
-            v = Gam[i][:, p, q]
-            g[:, j] = v.real if kind in ("d", "re") else v.imag
-        for j, (i, kind, p, q) in enumerate(self.g_entries):
-            so, si = bs.out_slices[i].start, bs.in_slices[i].start
-            if kind == "d":
-                z = Q[:, so + p, si + p]
-                g[:, self.nl + j] = -2.0 * z.imag
-            elif kind == "re":
-                z = Q[:, so + q, si + p] + Q[:, so + p, si + q]
-                g[:, self.nl + j] = -2.0 * z.imag
-            else:
-                z = Q[:, so + q, si + p] - Q[:, so + p, si + q]
-                g[:, self.nl + j] = -2.0 * z.real
+        for Gi, idx in zip(Gam, self._l_idx, strict=True):
+            for kind, (c, p, q) in idx.items():
+                v = Gi[:, p, q]
+                g[:, c] = v.imag if kind == "im" else v.real
+        c, *_, a1, b1, _, _ = self._g_idx["d"]
+        g[:, c] = -2.0 * Q[:, a1, b1].imag
+        c, *_, a1, b1, a2, b2 = self._g_idx["re"]
+        g[:, c] = -2.0 * (Q[:, a1, b1] + Q[:, a2, b2]).imag
+        c, *_, a1, b1, a2, b2 = self._g_idx["im"]
+        g[:, c] = -2.0 * (Q[:, a1, b1] - Q[:, a2, b2]).real
         return g
 
 
 def _phi(M: np.ndarray, Xl: np.ndarray, Xr: np.ndarray, G: np.ndarray, t: np.ndarray):
     """Φ_t = Mᴴ X_l M + j(G M − Mᴴ Gᴴ) − t X_r (Hermitian part)."""
+    return _phi_at(_phi_base(M, Xl, G), Xr, t)
+
+
+def _phi_base(M: np.ndarray, Xl: np.ndarray, G: np.ndarray) -> np.ndarray:
+    """Mᴴ X_l M + j(G M − Mᴴ Gᴴ): the part of Φ_t that does not depend on t."""
     MH = M.conj().transpose(0, 2, 1)
     GM = G @ M
-    F = MH @ Xl @ M + 1j * (GM - GM.conj().transpose(0, 2, 1)) - t[:, None, None] * Xr
+    return MH @ Xl @ M + 1j * (GM - GM.conj().transpose(0, 2, 1))
+
+
+def _phi_at(base: np.ndarray, Xr: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Φ_t from its t-free part (the searches over t reuse the products with M)."""
+    F = base - t[:, None, None] * Xr
     return 0.5 * (F + F.conj().transpose(0, 2, 1))
 
 
@@ -194,14 +228,17 @@ def _evaluate(M, par: _XGParam, th, t, temp, need_grad):
     return phi, lmax, par.gradient(L, tau, P, W, Q, t)
 
 
-def _gevp_value(M, Xl, Xr, G, t_hi, n_bisect: int = 60) -> np.ndarray:
-    """min{t ∈ [0, t_hi] : Φ_t ≼ 0} by bisection (t_hi itself must be feasible)."""
+def _gevp_value(base, Xr, t_hi, n_bisect: int = 60) -> np.ndarray:
+    """min{t ∈ [0, t_hi] : Φ_t ≼ 0} by bisection (t_hi itself must be feasible).
+
+    ``base`` is the t-free part of Φ_t (:func:`_phi_base`).
+    """
     lo = np.zeros_like(t_hi)
     hi = t_hi.copy()
-    zero_ok = np.linalg.eigvalsh(_phi(M, Xl, Xr, G, lo))[:, -1] <= 0.0
+    zero_ok = np.linalg.eigvalsh(_phi_at(base, Xr, lo))[:, -1] <= 0.0
     for _ in range(n_bisect):
         mid = 0.5 * (lo + hi)
-        ok = np.linalg.eigvalsh(_phi(M, Xl, Xr, G, mid))[:, -1] <= 0.0
+        ok = np.linalg.eigvalsh(_phi_at(base, Xr, mid))[:, -1] <= 0.0
         hi = np.where(ok, mid, hi)
         lo = np.where(ok, lo, mid)
     return np.where(zero_ok, 0.0, hi)
@@ -293,8 +330,9 @@ def polish_dg(
         L = par.factors(cand)
         Xl, Xr, _ = par.x_matrices(L)
         Gc = par.g_matrix(cand)
-        feasible = np.linalg.eigvalsh(_phi(Mi, Xl, Xr, Gc, ti))[:, -1] <= 0.0
-        t_new = np.where(feasible, _gevp_value(Mi, Xl, Xr, Gc, ti), ti)
+        base = _phi_base(Mi, Xl, Gc)
+        feasible = np.linalg.eigvalsh(_phi_at(base, Xr, ti))[:, -1] <= 0.0
+        t_new = np.where(feasible, _gevp_value(base, Xr, ti), ti)
         better = t_new < ti
         th[idx[better]] = cand[better]
         best_th[idx[better]] = cand[better]
@@ -373,7 +411,8 @@ def _certified_value(M, Xl, Xr, G) -> np.ndarray:
     The generalized eigenvalue λ_max(C⁻¹ F0 C⁻ᴴ), X_r = C Cᴴ, nudged up until
     the eigenvalue check passes in floating point.
     """
-    F0 = _phi(M, Xl, Xr, G, np.zeros(M.shape[0]))
+    base = _phi_base(M, Xl, G)
+    F0 = _phi_at(base, Xr, np.zeros(M.shape[0]))
     try:
         C = np.linalg.cholesky(0.5 * (Xr + Xr.conj().transpose(0, 2, 1)))
     except np.linalg.LinAlgError:
@@ -384,7 +423,7 @@ def _certified_value(M, Xl, Xr, G) -> np.ndarray:
     bump = 1e-13
     ok = np.zeros(M.shape[0], dtype=bool)
     for _ in range(45):
-        ok = np.linalg.eigvalsh(_phi(M, Xl, Xr, G, t))[:, -1] <= 0.0
+        ok = np.linalg.eigvalsh(_phi_at(base, Xr, t))[:, -1] <= 0.0
         if ok.all():
             break
         t = np.where(ok, t, t * (1.0 + bump) + 1e-300)

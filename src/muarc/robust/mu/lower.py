@@ -44,6 +44,11 @@ class LowerResult:
     converged: np.ndarray  # (nw,) power iteration fixed point reached (|Δβ| ≤ tol β)
 
 
+def _row_norms(x: np.ndarray, keepdims: bool = False) -> np.ndarray:
+    """Row norms by the arithmetic of np.linalg.norm(x, axis=1), without its overhead."""
+    return np.sqrt(np.add.reduce((x.conj() * x).real, axis=1, keepdims=keepdims))
+
+
 def _unit_blocks(bs: BlockStructure, a: np.ndarray, w: np.ndarray) -> list[np.ndarray]:
     """Unit-norm aligning blocks; full: (N, r, c), scalar: (N,) complex (real for real)."""
     parts = []
@@ -58,8 +63,8 @@ def _unit_blocks(bs: BlockStructure, a: np.ndarray, w: np.ndarray) -> list[np.nd
                 q = np.where(np.abs(ip) > 0, np.conj(ip) / np.maximum(np.abs(ip), 1e-300), 1.0)
             parts.append(q)
         else:
-            na = np.linalg.norm(ai, axis=1)
-            nwv = np.linalg.norm(wi, axis=1)
+            na = _row_norms(ai)
+            nwv = _row_norms(wi)
             den = np.maximum(na * nwv, 1e-300)
             D = np.einsum("ni,nj->nij", wi, ai.conj()) / den[:, None, None]
             parts.append(D)
@@ -148,26 +153,30 @@ def _power_rows(
     conv = np.zeros(N, dtype=bool)
     MH = Mr.conj().transpose(0, 2, 1)
     phases = np.exp(1j * np.linspace(0, 2 * np.pi, 13)[:-1]) if mixed else np.ones(1)
+    nph = phases.size
+    Mr_ph = np.concatenate([Mr] * nph) if mixed else Mr
     for it in range(max_iter):
         a = np.einsum("nij,nj->ni", Mr, b)
-        beta = np.linalg.norm(a, axis=1)
+        beta = _row_norms(a)
         a /= np.maximum(beta, 1e-300)[:, None]
         parts = _unit_blocks(bs, a, w)
         z = np.einsum("nji,nj->ni", bs.assemble_delta(parts).conj(), w)  # z = Δᴴ w
         w = np.einsum("nij,nj->ni", MH, z)
-        w /= np.maximum(np.linalg.norm(w, axis=1), 1e-300)[:, None]
+        w /= np.maximum(_row_norms(w), 1e-300)[:, None]
         parts = _unit_blocks(bs, a, w)
         Delta = bs.assemble_delta(parts)
         b = np.einsum("nij,nj->ni", Delta, a)  # b = Δ a
-        nb_ = np.linalg.norm(b, axis=1)
+        nb_ = _row_norms(b)
         dead = nb_ < 1e-300
         b[dead] = rng.standard_normal((int(dead.sum()), m))
-        b /= np.linalg.norm(b, axis=1, keepdims=True)
+        b /= _row_norms(b, keepdims=True)
         if it % 5 == 4 or it == max_iter - 1:
             nrm = _parts_norm(bs, parts)  # a unit phase keeps the norm
-            for ph in phases:
-                D_ph = _phase_rotated(bs, parts, np.full(N, ph)) if mixed else Delta
-                val, dstar = _certify(Mr, bs, D_ph, real_only=mixed, nrm=nrm)
+            # all phases in one stack: the certificate of each row is computed on its own
+            rot = [_phase_rotated(bs, parts, np.full(N, p)) for p in phases] if mixed else [Delta]
+            vals, dstars = _certify(Mr_ph, bs, np.concatenate(rot), mixed, np.tile(nrm, nph))
+            for k in range(nph):
+                val, dstar = vals[k * N : (k + 1) * N], dstars[k * N : (k + 1) * N]
                 imp = val > best
                 best[imp] = val[imp]
                 best_delta[imp] = dstar[imp]
@@ -336,12 +345,7 @@ def mixed_lower_bound(
     nw = M.shape[0]
     real_idx = [i for i, b in enumerate(bs.blocks) if b.is_real]
     cplx_idx = [i for i, b in enumerate(bs.blocks) if not b.is_real]
-    out_r = np.concatenate(
-        [np.arange(bs.out_slices[i].start, bs.out_slices[i].stop) for i in real_idx]
-    )
-    in_r = np.concatenate(
-        [np.arange(bs.in_slices[i].start, bs.in_slices[i].stop) for i in real_idx]
-    )
+    out_r, in_r = _indices(bs.out_slices, real_idx), _indices(bs.in_slices, real_idx)
     S = _real_directions(len(real_idx), rng, n_random)  # (K, nr)
     K = S.shape[0]
     rep = np.concatenate([np.full(bs.blocks[i].rows, j) for j, i in enumerate(real_idx)])
@@ -362,12 +366,7 @@ def mixed_lower_bound(
             best[imp], best_delta[imp] = val[imp], dstar[imp]
         return LowerResult(best, best_delta, np.ones(nw, dtype=int), np.ones(nw, dtype=bool))
     sub = BlockStructure(tuple(bs.blocks[i] for i in cplx_idx))
-    out_c = np.concatenate(
-        [np.arange(bs.out_slices[i].start, bs.out_slices[i].stop) for i in cplx_idx]
-    )
-    in_c = np.concatenate(
-        [np.arange(bs.in_slices[i].start, bs.in_slices[i].stop) for i in cplx_idx]
-    )
+    out_c, in_c = _indices(bs.out_slices, cplx_idx), _indices(bs.in_slices, cplx_idx)
     Mrr = M[:, out_r][:, :, in_r]
     Mrc = M[:, out_r][:, :, in_c]
     Mcr = M[:, out_c][:, :, in_r]

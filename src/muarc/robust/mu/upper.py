@@ -148,16 +148,34 @@ class _Param:
         self._s_cols = [k for k, e in enumerate(self.entries) if e[1] == "s"]
         self._s_blocks = [e[0] for e in self.entries if e[1] == "s"]
         self._out_index, self._in_index = bs.out_index, bs.in_index
+        # per repeated scalar block: θ columns and positions of the entries of S_i
+        self._herm: list[tuple[int, int, tuple[np.ndarray, ...]]] = []
+        for i, b in enumerate(bs.blocks):
+            if not (b.is_scalar and b.rows > 1):
+                continue
+            cols = {kind: [] for kind in ("l", "re", "im")}
+            rows = {kind: [] for kind in ("l", "re", "im")}
+            for k, (j, kind, r, c) in enumerate(self.entries):
+                if j == i and kind != "s":
+                    cols[kind].append(k)
+                    rows[kind].append((r, c))
+            lr = np.array([r for r, _ in rows["l"]], dtype=int)
+            rr = np.array([r for r, _ in rows["re"]], dtype=int)
+            rc = np.array([c for _, c in rows["re"]], dtype=int)
+            idx = (np.array(cols["l"], int), lr, np.array(cols["re"], int),
+                   np.array(cols["im"], int), rr, rc)  # fmt: skip
+            self._herm.append((i, b.rows, idx))
 
-    def scaled(self, M: np.ndarray, th: np.ndarray) -> np.ndarray:
+    def scaled(self, M: np.ndarray, th: np.ndarray, mats: list | None = None) -> np.ndarray:
         """D_l M D_r⁻¹ for a stack M (nw, n, m).
 
         Diagonal scalings are applied as row and column factors: the same products as
         the matrix products with the diagonal D_l and D_r⁻¹ (the off-diagonal terms are
-        exact zeros), without building the matrices.
+        exact zeros), without building the matrices.  ``mats`` are the
+        :meth:`block_mats` of ``th`` when the caller has them already.
         """
         if not self.diagonal:
-            Dl, _, Dri, _ = self.matrices(th)
+            Dl, _, Dri, _ = self.matrices(th, mats, need_right=False)
             return Dl @ M @ Dri
         e = np.ones((th.shape[0], self.bs.nblocks))
         e[:, self._s_blocks] = np.exp(th[:, self._s_cols])
@@ -177,68 +195,74 @@ class _Param:
         S_i Hermitian, S_i[0, 0] = 0 (eigen-decomposition S_i = V diag(λ) Vᴴ kept for
         the gradient); L_i = None for full blocks."""
         nw = th.shape[0]
-        out: list[list] = []
-        herm: list[np.ndarray | None] = []
-        for b in self.bs.blocks:
-            out.append([np.zeros(nw), None, None])
-            herm.append(
-                np.zeros((nw, b.rows, b.rows), dtype=complex)
-                if b.is_scalar and b.rows > 1
-                else None
-            )
-        for k, (i, kind, r, c) in enumerate(self.entries):
-            if kind == "s":
-                out[i][0] = th[:, k]
-            elif kind == "l":
-                herm[i][:, r, r] = th[:, k]
-            elif kind == "re":
-                herm[i][:, r, c] += th[:, k]
-                herm[i][:, c, r] += th[:, k]
-            else:
-                herm[i][:, r, c] += 1j * th[:, k]
-                herm[i][:, c, r] -= 1j * th[:, k]
-        for i, S in enumerate(herm):
-            if S is not None:
-                lam, V = np.linalg.eigh(S)
-                out[i][1] = np.einsum("wij,wj,wkj->wik", V, np.exp(lam), V.conj())
-                out[i][2] = (lam, V)
+        out: list[list] = [[np.zeros(nw), None, None] for _ in self.bs.blocks]
+        for k, i in zip(self._s_cols, self._s_blocks, strict=True):
+            out[i][0] = th[:, k]
+        for i, k, (l_cols, lr, re_cols, im_cols, rr, rc) in self._herm:
+            # each entry of S_i is written once per kind (the real part, then j times the
+            # imaginary part), so the scatter per kind adds the same numbers in the same order
+            S = np.zeros((nw, k, k), dtype=complex)
+            S[:, lr, lr] = th[:, l_cols]
+            S[:, rr, rc] += th[:, re_cols]
+            S[:, rc, rr] += th[:, re_cols]
+            S[:, rr, rc] += 1j * th[:, im_cols]
+            S[:, rc, rr] -= 1j * th[:, im_cols]
+            lam, V = np.linalg.eigh(S)
+            out[i][1] = np.einsum("wij,wj,wkj->wik", V, np.exp(lam), V.conj())
+            out[i][2] = (lam, V)
         return out
 
-    def matrices(self, th: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """D_l (nw,n,n), D_r (nw,m,m), D_r⁻¹, d_scales (nw,nb) with d_last = 1."""
+    def matrices(
+        self, th: np.ndarray, mats: list | None = None, need_right: bool = True
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None]:
+        """D_l (nw,n,n), D_r (nw,m,m), D_r⁻¹, d_scales (nw,nb) with d_last = 1.
+
+        ``mats`` are the :meth:`block_mats` of ``th`` if known; with ``need_right``
+        False only D_l and D_r⁻¹ are built (the scaled matrix needs no more) and
+        D_r, d_scales are None.
+        """
         bs = self.bs
         nw = th.shape[0]
         n, m = bs.m_shape
         Dl = np.zeros((nw, n, n), dtype=complex)
-        Dr = np.zeros((nw, m, m), dtype=complex)
+        Dr = np.zeros((nw, m, m), dtype=complex) if need_right else None
         Dri = np.zeros((nw, m, m), dtype=complex)
         logd = np.zeros((nw, bs.nblocks))
+        mats = self.block_mats(th) if mats is None else mats
         for i, ((s, L, eig), so, si) in enumerate(
-            zip(self.block_mats(th), bs.out_slices, bs.in_slices, strict=True)
+            zip(mats, bs.out_slices, bs.in_slices, strict=True)
         ):
             e = np.exp(s)[:, None, None]
             if L is None:
                 Dl[:, so, so] = e * np.eye(so.stop - so.start)
-                Dr[:, si, si] = e * np.eye(si.stop - si.start)
                 Dri[:, si, si] = np.eye(si.stop - si.start) / e
-                logd[:, i] = s
+                if need_right:
+                    Dr[:, si, si] = e * np.eye(si.stop - si.start)
+                    logd[:, i] = s
             else:
                 Dl[:, so, so] = e * L
-                Dr[:, si, si] = e * L
                 Dri[:, si, si] = np.linalg.inv(L) / e
-                logd[:, i] = s + np.mean(eig[0], axis=1)  # log|det D_i|^(1/k)
+                if need_right:
+                    Dr[:, si, si] = e * L
+                    logd[:, i] = s + np.mean(eig[0], axis=1)  # log|det D_i|^(1/k)
+        if not need_right:
+            return Dl, None, Dri, None
         logd -= logd[:, -1:]
         return Dl, Dr, Dri, np.exp(logd)
 
-    def gradient(self, th: np.ndarray, Pu: np.ndarray, Pv: np.ndarray) -> np.ndarray:
+    def gradient(
+        self, th: np.ndarray, Pu: np.ndarray, Pv: np.ndarray, mats: list | None = None
+    ) -> np.ndarray:
         """∂φ/∂θ given Pu = U W Uᴴ (output side) and Pv = V W Vᴴ (input side).
 
         d log σ_j = Re tr(E u_j u_jᴴ) − Re tr(F v_j v_jᴴ), E = dD_l D_l⁻¹, F = dD_r D_r⁻¹.
+        ``mats`` are the :meth:`block_mats` of ``th`` if known.
         """
         bs = self.bs
         g = np.zeros_like(th)
         # the log-scale entries need only traces: the block matrices only for L_i
-        mats = None if self.diagonal else self.block_mats(th)
+        if not self.diagonal and mats is None:
+            mats = self.block_mats(th)
         R_cache: dict[int, np.ndarray] = {}
         for k, (i, kind, r, c) in enumerate(self.entries):
             so, si = bs.out_slices[i], bs.in_slices[i]
@@ -456,7 +480,9 @@ def _two_block_bound(
 def _smooth_eval(
     M: np.ndarray, par: _Param, th: np.ndarray, p: float, need_grad: bool
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    A = par.scaled(M, th)
+    # one eigen-decomposition of the S_i serves the scaling and the gradient
+    mats = None if par.diagonal else par.block_mats(th)
+    A = par.scaled(M, th, mats)
     if not need_grad:
         sv = np.linalg.svd(A, compute_uv=False)
         U = Vh = None
@@ -473,7 +499,7 @@ def _smooth_eval(
     Pu = np.einsum("wij,wj,wkj->wik", U, w, U.conj())
     V = Vh.conj().transpose(0, 2, 1)
     Pv = np.einsum("wij,wj,wkj->wik", V, w, V.conj())
-    return phi, smax, par.gradient(th, Pu, Pv)
+    return phi, smax, par.gradient(th, Pu, Pv, mats)
 
 
 def _bfgs_smoothed(
