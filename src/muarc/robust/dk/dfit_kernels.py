@@ -180,7 +180,15 @@ class GrowthCache:
 
 
 def response(gain: float, sections, omega: np.ndarray) -> np.ndarray:
-    """D(jω) of a gain and (num, den) sections in s."""
+    """D(jω) of a gain and (num, den) sections in s.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.dk.dfit_kernels import response
+    >>> response(2.0, [((1.0, 10.0), (1.0, 40.0))], np.array([0.0, 20.0])).round(4).tolist()
+    [(0.5+0j), (0.8+0.6j)]
+    """
     s = 1j * np.asarray(omega, dtype=float)
     out = np.full(s.shape, gain, dtype=complex)
     for num, den in sections:
@@ -189,18 +197,51 @@ def response(gain: float, sections, omega: np.ndarray) -> np.ndarray:
 
 
 def normalised(omega: np.ndarray, magnitude: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-    """Centre frequency w_c, normalised frequencies ω/w_c and log-magnitudes of the data."""
+    """Centre frequency w_c, normalised frequencies ω/w_c and log-magnitudes of the data.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.dk.dfit_kernels import normalised
+    >>> wc, x, y = normalised(np.array([1.0, 100.0]), np.array([1.0, np.e]))
+    >>> wc, x.tolist(), y.tolist()
+    (10.0, [0.1, 10.0], [0.0, 1.0])
+    """
     wc = float(np.sqrt(omega.min() * omega.max()))
     return wc, omega / wc, np.log(magnitude)
 
 
 def fit_error(err: np.ndarray, w: np.ndarray) -> float:
-    """Weighted RMS of the log-magnitude errors ``err``."""
+    """Weighted RMS of the log-magnitude errors ``err``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.dk.dfit_kernels import fit_error
+    >>> round(fit_error(np.array([0.3, -0.4]), np.ones(2)), 6)  # sqrt((0.09 + 0.16) / 2)
+    0.353553
+    """
     return float(np.sqrt(np.sum((w * err) ** 2) / np.sum(w * w)))
 
 
 def refine_fit(th0: np.ndarray, n: int, x: np.ndarray, y: np.ndarray, w: np.ndarray) -> np.ndarray:
-    """Weighted least-squares log-magnitude fit of order n from the parameters th0."""
+    """Weighted least-squares log-magnitude fit of order n from the parameters th0.
+
+    ``x`` are normalised frequencies and ``y`` log-magnitudes (:func:`normalised`);
+    the parameters are those of :func:`logmag_and_jac`, kept within the band of the
+    data (:data:`ROOT_BAND`) and the damping bounds.
+
+    Examples
+    --------
+    Recovering 2 (s + 1)/(s + 4) from its magnitude:
+
+    >>> import numpy as np
+    >>> from muarc.robust.dk.dfit_kernels import logmag_and_jac, refine_fit
+    >>> x = np.geomspace(0.01, 100.0, 40)
+    >>> y = logmag_and_jac(np.log([2.0, 1.0, 4.0]), 1, x)[0]
+    >>> np.exp(refine_fit(np.log([1.0, 0.5, 2.0]), 1, x, y, np.ones(40))).round(6).tolist()
+    [2.0, 1.0, 4.0]
+    """
     if n == 0:
         return np.array([np.sum(w * w * y) / np.sum(w * w)])
     lo, hi = np.log(x.min() / ROOT_BAND), np.log(x.max() * ROOT_BAND)
