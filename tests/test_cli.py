@@ -40,8 +40,11 @@ def test_info_compile_leaves_every_kernel_ready(capsys):
     # the batch loop in both forms and the step-by-step runner's kernels hold machine code
     for kernel in (_numba_loop(static_ls=True), _numba_loop(static_ls=False), _substep, row_band):
         assert kernel.signatures
+    # the child's kernels came from the disk cache (row_band and _substep may also hold
+    # signatures other tests of this process compiled; the loop has its one signature)
     for kernel in (_numba_loop(static_ls=False), _substep, row_band):
-        assert not kernel.stats.cache_misses  # loaded, not compiled here
+        assert kernel.stats.cache_hits
+    assert not _numba_loop(static_ls=False).stats.cache_misses
 
 
 def test_compile_kernels_refuses_a_bad_process_count():
