@@ -44,7 +44,9 @@ CHILD = textwrap.dedent(
     loop = LoopController(pid_controller(2e3, 1e4, 60.0, 1e-3), est, adaptive=True, beta=50.0)
     tr = SumOfCosines((0.01,), (1.0,), duration=2.0)
     simulate(loop, tr, twin=stage, duration=0.01, n_sub=1000)  # the kernel loaded or compiled
-    print("running", flush=True)
+    t = time.perf_counter()
+    simulate(loop, tr, twin=stage, duration=0.5, n_sub=1000)
+    print(f"running {400 * (time.perf_counter() - t)!r}", flush=True)  # the 200 s run's time
     try:
         with catch_signals():
             simulate(loop, tr, twin=stage, duration=200.0, n_sub=1000)
@@ -66,7 +68,8 @@ def test_signal_stops_a_long_simulation_within_a_second(sig, code):
         text=True, env=env,
     )  # fmt: skip
     try:
-        assert proc.stdout.readline().strip() == "running"
+        word, full = proc.stdout.readline().split()
+        assert word == "running"
         time.sleep(0.5)  # well inside the 200 s run
         t0 = time.monotonic()
         proc.send_signal(sig)
@@ -80,11 +83,15 @@ def test_signal_stops_a_long_simulation_within_a_second(sig, code):
     assert "finished" not in out
     last = err.strip().splitlines()[-1]
     assert last.startswith(f"interrupted ({signal.Signals(sig).name}) at ")
-    # the clean-up path started within a chunk (~0.2 s); the exit, with the interpreter's
-    # own shutdown, within a few seconds even on a loaded machine (unchunked: >= 10 s)
+    # the clean-up path started within a chunk (~0.2 s on a quiet machine, about 1 % of the
+    # whole run); the exit, with the interpreter's own shutdown, within a few seconds.  Both
+    # limits grow with the child's own pace (the run's time it measured), so that a loaded
+    # machine does not fail them; a signal honoured only when the kernel ends would take
+    # the whole run (>= 10 s on a quiet machine)
+    full = float(full)
     reacted = float(last.rsplit(" ", 1)[1]) - t0  # CLOCK_MONOTONIC is system-wide
-    assert reacted < 1.0, f"the child took {reacted:.2f} s to see the signal"
-    assert waited < 5.0, f"the child took {waited:.2f} s to exit"
+    assert reacted < max(1.0, 0.05 * full), f"{reacted:.2f} s to see the signal ({full:.1f} s run)"
+    assert waited < max(5.0, 0.25 * full), f"{waited:.2f} s to exit ({full:.1f} s run)"
 
 
 @POSIX
