@@ -48,9 +48,10 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     ``xdist_group`` mark is grouped with its file (as ``--dist loadfile``: a module
     fixture is built once); a file whose heavy module fixture is parametrised (one
     identification / design per stage) marks each parameter with its own group, so
-    its stages run on both workers.  Units holding a slow test are queued first, as
-    in longest-processing-time-first scheduling (Graham 1969), so that no long unit
-    starts last while the other worker idles.
+    its stages run on both workers.  Units holding a slow test are queued first, then
+    the others by their number of tests, as in longest-processing-time-first
+    scheduling (Graham 1969), so that no long unit starts last while the other
+    worker idles.
     """
     if not config.pluginmanager.hasplugin("xdist"):  # -p no:xdist: nothing to schedule
         return
@@ -58,11 +59,15 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if not _group(item):
             item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
     order: dict[str, int] = {}
+    count: dict[str, int] = {}
     slow: set[str] = set()
     for item in items:
         g = _group(item)
         order.setdefault(g, len(order))
+        count[g] = count.get(g, 0) + 1
         if item.get_closest_marker("slow"):
             slow.add(g)
-    # stable: a unit's tests keep their order (and their module fixtures) together
-    items.sort(key=lambda it: (_group(it) not in slow, order[_group(it)]))
+    # then the other units by their number of tests (its proxy of a unit's time), so that
+    # the small ones come last: a file of 225 docstring examples queued near the end left
+    # one worker 7 s idle; stable: a unit's tests keep their order (and module fixtures)
+    items.sort(key=lambda it: (_group(it) not in slow, -count[_group(it)], order[_group(it)]))
