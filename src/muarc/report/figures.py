@@ -48,8 +48,8 @@ def _thin_log_minor_ticks(fig) -> None:
 #: resolution of every report figure (dots per inch)
 DPI = 110
 
-#: zlib level of the PNGs: level 6 (the default) spends about twice the encoding time
-#: for files about a tenth smaller; the pixels are the same
+#: zlib level of the PNGs: below the default (6) the encoding is cheaper and the files
+#: a little larger; the pixels are the same
 PNG_COMPRESS_LEVEL = 3
 
 #: the mathtext parser of the first renderer of each type, kept for every later one

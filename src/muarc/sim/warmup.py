@@ -73,7 +73,7 @@ def compile_kernels(processes: int = 1) -> float:
     if not _jit.numba_available():
         return 0.0
     # this process compiles the first group while children compile the others: with a warm
-    # cache a child costs its start-up (about a second) on top of the load
+    # cache a child costs its interpreter's start-up on top of the load
     children = _start_children(KERNEL_GROUPS[1:]) if processes > 1 else []
     try:
         _compile_group(KERNEL_GROUPS[0])
