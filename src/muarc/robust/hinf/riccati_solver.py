@@ -10,7 +10,8 @@ alternative fixed-gamma solver.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -52,8 +53,36 @@ class HinfProblem:
     raw: tuple  # balanced + shifted plant (A, B, C, D) in original channel coordinates
     shift: float
     shifted: tuple
-    #: the gamma-independent parts of the Hamiltonians (:func:`_fixed_parts`)
-    fixed: dict | None = field(default=None, repr=False, compare=False)
+
+    @cached_property
+    def hamiltonian_parts(self) -> dict[str, np.ndarray]:
+        """The parts of the H_inf / J_inf Hamiltonians (ZDG sec. 17.2) that do not depend
+        on gamma, formed on first use: ``H = h0 - h_lhs R^-1 h_rhs`` with
+        ``R = r0 - gamma^2 [I 0; 0 0]``, and likewise ``J`` with ``rt0``."""
+        a, b1, b2, c1, c2, d11 = self.a, self.b1, self.b2, self.c1, self.c2, self.d11
+        nw, nz, nu, ny, n = self.nw, self.nz, self.nu, self.ny, self.a.shape[0]
+        b = np.hstack([b1, b2])
+        c = np.vstack([c1, c2])
+        d12 = np.vstack([np.zeros((nz - nu, nu)), np.eye(nu)])
+        d21 = np.hstack([np.zeros((ny, nw - ny)), np.eye(ny)])
+        d1_ = np.hstack([d11, d12])
+        d_1 = np.vstack([d11, d21])
+        return {
+            "b": b,
+            "c": c,
+            "d1_": d1_,
+            "d_1": d_1,
+            "r0": d1_.T @ d1_,
+            "rt0": d_1 @ d_1.T,
+            "eye_w": np.eye(nw),
+            "eye_z": np.eye(nz),
+            "h0": np.block([[a, np.zeros((n, n))], [-c1.T @ c1, -a.T]]),
+            "h_lhs": np.vstack([b, -c1.T @ d1_]),
+            "h_rhs": np.hstack([d1_.T @ c1, b.T]),
+            "j0": np.block([[a.T, np.zeros((n, n))], [-b1 @ b1.T, -a]]),
+            "j_lhs": np.vstack([c.T, -b1 @ d_1.T]),
+            "j_rhs": np.hstack([d_1 @ b1.T, c]),
+        }
 
 
 def _normalisers(d, nw, nz, nu, ny):
@@ -255,7 +284,7 @@ def riccati_test(pr: HinfProblem, g: float):
     """
     if g <= pr.parrott * (1.0 + 1e-12):
         return False, "gamma <= Parrott bound of D11", None
-    fx = _fixed_parts(pr)
+    fx = pr.hamiltonian_parts
     nw, nz, n = pr.nw, pr.nz, pr.a.shape[0]
     g2 = g * g
     r = fx["r0"].copy()
@@ -279,39 +308,6 @@ def riccati_test(pr: HinfProblem, g: float):
         return False, f"rho(XY) = {rho:.6g} >= gamma^2 = {g2:.6g}", None
     dat = {"x": x, "y": y, "r": r, "rt": rt, "d1_": fx["d1_"], "d_1": fx["d_1"], "rho": rho}
     return True, "", dat
-
-
-def _fixed_parts(pr: HinfProblem) -> dict:
-    """The parts of the H_inf / J_inf Hamiltonians (ZDG sec. 17.2) that do not depend on
-    gamma, formed once per problem: ``H = h0 - h_lhs R^-1 h_rhs`` with
-    ``R = r0 - gamma^2 [I 0; 0 0]``, and likewise ``J`` with ``rt0``."""
-    if pr.fixed is not None:
-        return pr.fixed
-    a, b1, b2, c1, c2, d11 = pr.a, pr.b1, pr.b2, pr.c1, pr.c2, pr.d11
-    nw, nz, nu, ny, n = pr.nw, pr.nz, pr.nu, pr.ny, pr.a.shape[0]
-    b = np.hstack([b1, b2])
-    c = np.vstack([c1, c2])
-    d12 = np.vstack([np.zeros((nz - nu, nu)), np.eye(nu)])
-    d21 = np.hstack([np.zeros((ny, nw - ny)), np.eye(ny)])
-    d1_ = np.hstack([d11, d12])
-    d_1 = np.vstack([d11, d21])
-    pr.fixed = {
-        "b": b,
-        "c": c,
-        "d1_": d1_,
-        "d_1": d_1,
-        "r0": d1_.T @ d1_,
-        "rt0": d_1 @ d_1.T,
-        "eye_w": np.eye(nw),
-        "eye_z": np.eye(nz),
-        "h0": np.block([[a, np.zeros((n, n))], [-c1.T @ c1, -a.T]]),
-        "h_lhs": np.vstack([b, -c1.T @ d1_]),
-        "h_rhs": np.hstack([d1_.T @ c1, b.T]),
-        "j0": np.block([[a.T, np.zeros((n, n))], [-b1 @ b1.T, -a]]),
-        "j_lhs": np.vstack([c.T, -b1 @ d_1.T]),
-        "j_rhs": np.hstack([d_1 @ b1.T, c]),
-    }
-    return pr.fixed
 
 
 def riccati_controller(pr: HinfProblem, g: float, dat) -> tuple:
@@ -347,7 +343,7 @@ def riccati_controller(pr: HinfProblem, g: float, dat) -> tuple:
     a, b1, b2, c1, c2, d11 = pr.a, pr.b1, pr.b2, pr.c1, pr.c2, pr.d11
     nw, nz, nu, ny, n = pr.nw, pr.nz, pr.nu, pr.ny, pr.a.shape[0]
     x, y = dat["x"], dat["y"]
-    fx = _fixed_parts(pr)
+    fx = pr.hamiltonian_parts
     b, c = fx["b"], fx["c"]
     f = -np.linalg.solve(dat["r"], dat["d1_"].T @ c1 + b.T @ x)
     lt = -np.linalg.solve(dat["rt"].T, (b1 @ dat["d_1"].T + y @ c.T).T)  # L^T
