@@ -74,11 +74,12 @@ def compile_kernels(processes: int = 1) -> float:
         return 0.0
     # this process compiles the first group while children compile the others: with a warm
     # cache a child costs its interpreter's start-up on top of the load
-    children = _start_children(KERNEL_GROUPS[1:]) if processes > 1 else []
+    in_children = KERNEL_GROUPS[1:] if processes > 1 else ()
+    children = _start_children(in_children)
     try:
-        _compile_group(KERNEL_GROUPS[0])
-        for group in KERNEL_GROUPS[1:] if processes == 1 else ():
-            _compile_group(group)
+        for group in KERNEL_GROUPS:
+            if group not in in_children:
+                _compile_group(group)
         _wait_for(children)
     finally:
         for _, child in children:
@@ -90,14 +91,20 @@ def compile_kernels(processes: int = 1) -> float:
 
 def _compile_group(group: str) -> None:
     """Compile one of :data:`KERNEL_GROUPS` in this process."""
+    if group not in _COMPILERS:
+        raise MuarcInputError(f"kernel group: expected one of {KERNEL_GROUPS}, got {group!r}")
+    _COMPILERS[group]()
+
+
+def _loop_ls() -> None:
     from muarc.sim.loop import _numba_loop
 
-    if group == "loop_ls":
-        _numba_loop(static_ls=True)
-        return
-    if group != "loop_generic+stepper":
-        raise MuarcInputError(f"kernel group: expected one of {KERNEL_GROUPS}, got {group!r}")
+    _numba_loop(static_ls=True)
+
+
+def _loop_generic_and_stepper() -> None:
     from muarc.plant import DigitalTwin, TwinParameters
+    from muarc.sim.loop import _numba_loop
     from muarc.sim.stepwise import TwinStepper
 
     _numba_loop(static_ls=False)
@@ -105,6 +112,9 @@ def _compile_group(group: str) -> None:
     twin = DigitalTwin(TwinParameters(M=1.0, B=0.0, Af=0.0, beta=1.0, J=1.0, K_rot=1.0,
                                       c_alpha=0.0, l1=0.1, l2=0.1))  # fmt: skip
     TwinStepper(twin, Ts=1e-3).advance(0.0)
+
+
+_COMPILERS = dict(zip(KERNEL_GROUPS, (_loop_ls, _loop_generic_and_stepper), strict=True))
 
 
 def _start_children(groups: tuple[str, ...]) -> list[tuple[str, subprocess.Popen]]:
