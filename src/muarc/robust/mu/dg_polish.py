@@ -25,12 +25,29 @@ Each t_{k+1} is certified by its (X, G); t never increases.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from muarc.robust.blocks import BlockStructure
 from muarc.robust.mu.batched_bfgs import BfgsState, batched_bfgs
 
 __all__ = ["polish_dg"]
+
+
+class _GIndex(NamedTuple):
+    """θ columns of one kind of G entry (p, q), its positions in G and its mirror (q, p),
+    and the positions of Q = M W (n × m) its gradient reads."""
+
+    cols: np.ndarray
+    g_rows: np.ndarray
+    g_cols: np.ndarray
+    mirror_rows: np.ndarray
+    mirror_cols: np.ndarray
+    q_rows: np.ndarray
+    q_cols: np.ndarray
+    q_mirror_rows: np.ndarray
+    q_mirror_cols: np.ndarray
 
 
 class _XGParam:
@@ -77,14 +94,12 @@ class _XGParam:
         ]
         si = np.array([bs.in_slices[i].start for i, *_ in self.g_entries], dtype=int)
         so = np.array([bs.out_slices[i].start for i, *_ in self.g_entries], dtype=int)
-        self._g_idx = {}
+        self._g_idx: dict[str, _GIndex] = {}
         for kind in kinds:
             c, p, q = columns(self.g_entries, None, kind)
             r, o = si[c], so[c]
-            # G positions of entry (p, q) and of its mirror (q, p), then the positions
-            # of Q = M W (n × m) that its gradient reads
-            self._g_idx[kind] = (self.nl + c, r + p, o + q, r + q, o + p,
-                                 o + q, r + p, o + p, r + q)  # fmt: skip
+            self._g_idx[kind] = _GIndex(self.nl + c, r + p, o + q, r + q, o + p,
+                                        o + q, r + p, o + p, r + q)  # fmt: skip
 
     def _block_sizes(self) -> list[int]:
         return [b.rows if b.is_scalar else 1 for b in self.bs.blocks]
@@ -106,15 +121,13 @@ class _XGParam:
     def g_matrix(self, th: np.ndarray) -> np.ndarray:
         """G (nw, Σr, Σc), Hermitian k×k on each real block."""
         G = np.zeros((th.shape[0], *self.bs.delta_shape), dtype=complex)
-        c, r, k, *_ = self._g_idx["d"]
-        G[:, r, k] = th[:, c]
-        c, r, k, r2, k2, *_ = self._g_idx["re"]
-        if c.size:
-            G[:, r, k] += th[:, c]
-            G[:, r2, k2] += th[:, c]
-            c, r, k, r2, k2, *_ = self._g_idx["im"]
-            G[:, r, k] += 1j * th[:, c]
-            G[:, r2, k2] -= 1j * th[:, c]
+        d, re, im = (self._g_idx[kind] for kind in ("d", "re", "im"))
+        G[:, d.g_rows, d.g_cols] = th[:, d.cols]
+        if re.cols.size:
+            G[:, re.g_rows, re.g_cols] += th[:, re.cols]
+            G[:, re.mirror_rows, re.mirror_cols] += th[:, re.cols]
+            G[:, im.g_rows, im.g_cols] += 1j * th[:, im.cols]
+            G[:, im.mirror_rows, im.mirror_cols] -= 1j * th[:, im.cols]
         return G
 
     def x_matrices(self, L: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -178,12 +191,12 @@ class _XGParam:
             for kind, (c, p, q) in idx.items():
                 v = Gi[:, p, q]
                 g[:, c] = v.imag if kind == "im" else v.real
-        c, *_, a1, b1, _, _ = self._g_idx["d"]
-        g[:, c] = -2.0 * Q[:, a1, b1].imag
-        c, *_, a1, b1, a2, b2 = self._g_idx["re"]
-        g[:, c] = -2.0 * (Q[:, a1, b1] + Q[:, a2, b2]).imag
-        c, *_, a1, b1, a2, b2 = self._g_idx["im"]
-        g[:, c] = -2.0 * (Q[:, a1, b1] - Q[:, a2, b2]).real
+        d, re, im = (self._g_idx[kind] for kind in ("d", "re", "im"))
+        g[:, d.cols] = -2.0 * Q[:, d.q_rows, d.q_cols].imag
+        q_re = Q[:, re.q_rows, re.q_cols] + Q[:, re.q_mirror_rows, re.q_mirror_cols]
+        g[:, re.cols] = -2.0 * q_re.imag
+        q_im = Q[:, im.q_rows, im.q_cols] - Q[:, im.q_mirror_rows, im.q_mirror_cols]
+        g[:, im.cols] = -2.0 * q_im.real
         return g
 
 
