@@ -210,3 +210,25 @@ def test_signal_swallowed_by_a_weakref_callback_is_delivered_again(capsys):
     assert ref() is None
     assert "Exception ignored" not in capsys.readouterr().err
     assert sys.unraisablehook is hook_before  # restored when the block ends
+
+
+def test_a_swallowed_signal_raised_meanwhile_is_not_delivered_again():
+    """The main thread's next check raises the swallowed signal: its clean-up must not be
+    cut short by the delivery the hook had asked for."""
+    import weakref
+
+    class Thing:
+        pass
+
+    thing = Thing()
+    ref = weakref.ref(thing, lambda _r: signal.raise_signal(signal.SIGINT))
+    cleaned = []
+    with catch_signals():
+        try:
+            del thing  # the callback's Interrupted is swallowed
+            raise_if_interrupted()  # what the next check between pieces of work does
+        except Interrupted:
+            _sleep_until_interrupted(0.3)  # a clean-up longer than the delivery delay
+            cleaned.append("done")
+    assert cleaned == ["done"]
+    assert ref() is None

@@ -50,8 +50,14 @@ _deferred = 0
 # Python cannot propagate an exception out of a weakref callback or a __del__ method (the
 # import system runs such callbacks on every import): it prints "Exception ignored in ..."
 # through sys.unraisablehook and carries on.  A handler that raised there is delivered again
-# a moment later, when the main thread is most likely back in ordinary code.
+# a moment later, when the main thread is most likely back in ordinary code, unless the
+# main thread has raised the pending signal meanwhile (raise_if_interrupted): a second
+# Interrupted would cut short the clean-up the first one started.  The signal swallowed
+# and not raised since (0: none), and the deliveries asked for and not yet handled; all
+# three are changed by the main thread only (hook, handler and raises run there)
 _REDELIVER_AFTER = 0.02  # s
+_swallowed = 0
+_redeliveries = 0
 
 
 class Interrupted(KeyboardInterrupt):
@@ -117,7 +123,7 @@ def raise_if_interrupted() -> None:
     Interrupted: SIGINT
     """
     if _pending:
-        raise Interrupted(_pending)
+        raise _interrupted(_pending)
 
 
 @contextlib.contextmanager
@@ -157,7 +163,7 @@ def signals_blocked() -> Iterator[None]:
         _blocked -= 1
         if not _blocked and _deferred:
             signum, _deferred = _deferred, 0
-            raise Interrupted(signum)
+            raise _interrupted(signum)
 
 
 @contextlib.contextmanager
@@ -179,18 +185,22 @@ def catch_signals() -> Iterator[None]:
     >>> Interrupted(signal.SIGTERM).exit_code
     143
     """
-    global _depth, _pending
+    global _depth, _pending, _swallowed, _redeliveries
     if threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def _raise(signum: int, _frame: Any) -> None:
-        global _deferred, _pending
+        global _deferred, _pending, _redeliveries
+        if _redeliveries:  # a swallowed signal delivered again (_redeliver_swallowed)
+            _redeliveries -= 1
+            if not _swallowed:
+                return  # raised in the meantime: its clean-up runs
         _pending = signum
         if _blocked:
             _deferred = signum  # raised when the signals_blocked block ends
             return
-        raise Interrupted(signum)
+        raise _interrupted(signum)
 
     old = {s: signal.signal(s, _raise) for s in HANDLED_SIGNALS}
     old_hook = sys.unraisablehook
@@ -202,7 +212,7 @@ def catch_signals() -> Iterator[None]:
     finally:
         _depth -= 1
         if _depth == 0:
-            _pending = 0
+            _pending = _swallowed = _redeliveries = 0
             sys.unraisablehook = old_hook
         for s, h in old.items():
             signal.signal(s, h)
@@ -216,10 +226,13 @@ def _redeliver_swallowed(previous: Any) -> Any:
     """
 
     def hook(unraisable: Any) -> None:
+        global _swallowed, _redeliveries
         exc = unraisable.exc_value
         if not isinstance(exc, Interrupted):
             previous(unraisable)
             return
+        _swallowed = exc.signum
+        _redeliveries += 1
         timer = threading.Timer(_REDELIVER_AFTER, _interrupt_main_if_catching, (exc.signum,))
         timer.daemon = True
         timer.start()
@@ -230,3 +243,12 @@ def _redeliver_swallowed(previous: Any) -> Any:
 def _interrupt_main_if_catching(signum: int) -> None:
     if _depth:
         _thread.interrupt_main(signum)
+
+
+def _interrupted(signum: int) -> Interrupted:
+    """The exception to raise for ``signum``; raised in the main thread, it is the delivery
+    of a swallowed signal too (no second one is sent)."""
+    global _swallowed
+    if threading.current_thread() is threading.main_thread():
+        _swallowed = 0
+    return Interrupted(signum)
