@@ -231,6 +231,14 @@ def dg_bound_stack(
     return beta, Dl, Dr, G
 
 
+class _BoundIsZero(Exception):
+    """Raised inside the one-variable descent at a point whose bound is 0 (its ``z``)."""
+
+    def __init__(self, z: np.ndarray):
+        super().__init__()
+        self.z = z
+
+
 def _descend(par: DGParam, A0, x, lam, max_iter: int, taus, target=None) -> np.ndarray:
     """Smoothed λ_max minimised at temperatures decreasing (best point kept).
 
@@ -250,20 +258,29 @@ def _descend(par: DGParam, A0, x, lam, max_iter: int, taus, target=None) -> np.n
                 phi, _, g = par.value(A0, xx, t)
                 if not np.isfinite(phi[0]):
                     return np.inf, np.zeros_like(zz)
+                if phi[0] < 0.0:
+                    # the smoothing is an upper bound of λ_max, so λ_max < 0 here and the
+                    # bound β = sqrt(max(0, λ_max)) is 0 already; past this point the
+                    # pencil is unbounded below (G → ∞ when μ = 0) and a line search
+                    # would extrapolate G towards overflow
+                    raise _BoundIsZero(zz.copy())
                 return float(phi[0]), (g * dx)[0]
 
-            res = minimize(
-                f1,
-                z[0],
-                jac=True,
-                method="BFGS",
-                options={"maxiter": max_iter, "gtol": 1e-10 * float(lam[0])},
-            )
-            zn = res.x[None]
+            try:
+                res = minimize(
+                    f1,
+                    z[0],
+                    jac=True,
+                    method="BFGS",
+                    options={"maxiter": max_iter, "gtol": 1e-10 * float(lam[0])},
+                )
+                zn = res.x[None]
+            except _BoundIsZero as stop:
+                res, zn = None, stop.z[None]
             ln = par.value(A0, par.from_free(zn)[0], None) if np.all(np.isfinite(zn)) else lam
             if ln[0] <= lam[0]:
                 z, lam = zn, ln
-            if res.nit == 0 or lam[0] <= 0.0:  # at the smoothed optimum already
+            if res is None or res.nit == 0 or lam[0] <= 0.0:  # at the smoothed optimum already
                 break
             continue
 
