@@ -228,6 +228,17 @@ def test_constraints_alpha_damping_stable_controller():
 
 
 @pytest.mark.filterwarnings("ignore:connect\\(\\) is deprecated:FutureWarning")
+def test_a_static_fixed_order_structure_is_the_static_gain():
+    # FixedOrder(0, ...) has no K poles to mirror: the same optimum as order=0
+    # (the first_order plant's k_opt = 1 / (rho^2 a), here -1)
+    P = first_order(-1.0, 1.0, 1.0)
+    res = hinfstruct(
+        P, 1, 1, structure=FixedOrder(0, 1, 1), starts=1, rng=np.random.default_rng(0)
+    )
+    assert res.K.nstates == 0 and float(res.K.D[0, 0]) == pytest.approx(-1.0, rel=1e-4)
+    assert res.gamma == pytest.approx(norm_first_order(-1.0, -1.0, 1.0, 1.0), rel=1e-8)
+
+
 def test_a_k_pole_right_of_the_axis_is_mirrored():
     # the weight 1/(s + 1e-5) asks for integral action: the optimal order-1 K has its pole
     # at the axis, where an unconstrained search may leave it at +9.5e-7 rad/s (this K,

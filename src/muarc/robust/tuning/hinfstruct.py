@@ -430,11 +430,11 @@ def hinfstruct(
     Examples
     --------
     ``x' = -x + w + u``, ``z = [x; u]``, ``y = x``: ``||T|| = sqrt(1 + k^2) / (1 - k)``
-    is smallest at ``k = -1``, ``gamma = 1 / sqrt(2)``:
+    is smallest at ``k = -1``, ``gamma = 1 / sqrt(2)`` (one start finds it):
 
     >>> import control as ct, numpy as np
     >>> P = ct.ss([[-1.0]], [[1.0, 1.0]], [[1.0], [0.0], [1.0]], [[0, 0], [0, 1.0], [0, 0]])
-    >>> res = hinfstruct(P, 1, 1, order=0, rng=np.random.default_rng(0))
+    >>> res = hinfstruct(P, 1, 1, order=0, starts=1, rng=np.random.default_rng(0))
     >>> round(res.gamma, 6), round(float(res.K.D[0, 0]), 4)
     (0.707107, -1.0)
     """
@@ -488,7 +488,7 @@ def hinfstruct(
     if mirror:
         best = _mirrored(structure, obj, best)
     res = verified_result(pds, structure, obj, best, recs, time.perf_counter() - t0)
-    re_k = float(np.max(np.linalg.eigvals(res.K.A).real)) if mirror else -np.inf
+    re_k = float(np.max(np.linalg.eigvals(res.K.A).real)) if mirror and res.K.nstates else -np.inf
     if re_k >= 0.0:
         note = f"K has a pole at Re = {re_k:.3g} (mirroring it raised the norm or destabilised)"
         res = replace(res, notes=(*res.notes, note))
