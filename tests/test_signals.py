@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import queue
 import signal
 import subprocess
 import sys
@@ -25,9 +26,13 @@ POSIX = pytest.mark.skipif(not hasattr(signal, "SIGHUP"), reason="POSIX signals 
 
 # a 200 s run at 1 kHz with 1000 sub-steps per sample: about 20 s of kernel on a 2024
 # laptop core (10 s simulated take 1.0 s), so a SIGTERM honoured only when the kernel ends
-# would keep the child alive for >= 10 s; chunked, it stops at the next chunk (~0.2 s)
+# would keep the child alive for >= 10 s; chunked, it stops at the next chunk (~0.2 s).
+# The parent imports muarc (python-control and scipy: seconds of CPU) and loads the kernel
+# once, then forks one child per line read: a whole process that the test signals and that
+# exits through the interpreter's shutdown; its parent reports the exit status it waited for
 CHILD = textwrap.dedent(
     """
+    import os
     import sys
     import time
     from muarc.adaptive import EstimatorSettings
@@ -44,9 +49,20 @@ CHILD = textwrap.dedent(
     loop = LoopController(pid_controller(2e3, 1e4, 60.0, 1e-3), est, adaptive=True, beta=50.0)
     tr = SumOfCosines((0.01,), (1.0,), duration=2.0)
     simulate(loop, tr, twin=stage, duration=0.01, n_sub=1000)  # the kernel loaded or compiled
+    for line in sys.stdin:  # the file the next child's stderr goes to
+        pid = os.fork()
+        if pid == 0:
+            fd = os.open(line.strip(), os.O_WRONLY | os.O_CREAT | os.O_TRUNC)
+            os.dup2(fd, 2)
+            os.close(fd)
+            break
+        print(f"exit {os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])}", flush=True)
+    else:
+        sys.exit(0)
     t = time.perf_counter()
     simulate(loop, tr, twin=stage, duration=0.5, n_sub=1000)
-    print(f"running {400 * (time.perf_counter() - t)!r}", flush=True)  # the 200 s run's time
+    # the pid, and the 200 s run's time at this pace
+    print(f"running {os.getpid()} {400 * (time.perf_counter() - t)!r}", flush=True)
     try:
         with catch_signals():
             simulate(loop, tr, twin=stage, duration=200.0, n_sub=1000)
@@ -58,29 +74,68 @@ CHILD = textwrap.dedent(
 )
 
 
-# slow: a fresh process (imports, kernel loaded) receives the signal and exits with its code
-@POSIX
-@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
-def test_signal_stops_a_long_simulation_within_a_second(sig, code):
+@pytest.fixture(scope="module")
+def forking_child():
+    """The parent process of ``CHILD`` and a queue of its output lines (children's included)."""
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(
-        [sys.executable, "-c", CHILD], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-        text=True, env=env,
+        [sys.executable, "-c", CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True, env=env,
     )  # fmt: skip
+    lines = queue.Queue()
+
+    def read():
+        for line in proc.stdout:
+            lines.put(line)
+        lines.put("")  # the parent is gone
+
+    threading.Thread(target=read, daemon=True).start()
+    yield proc, lines
+    proc.kill()  # its children have exited; its own shutdown is not under test
+    proc.wait()
+    proc.stdin.close()
+
+
+def _next_line(proc, lines, timeout=120):
+    line = lines.get(timeout=timeout)
+    if not line:
+        pytest.fail(f"the parent of the children exited: {proc.communicate()[1]}")
+    return line
+
+
+# slow: a real process (forked with the kernel loaded) gets the signal and exits with its code
+@POSIX
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGTERM, 143), (signal.SIGHUP, 129)])
+def test_signal_stops_a_long_simulation_within_a_second(forking_child, tmp_path, sig, code):
+    proc, lines = forking_child
+    errfile = tmp_path / "stderr"
+    proc.stdin.write(f"{errfile}\n")
+    proc.stdin.flush()
+    line = _next_line(proc, lines)
+    assert line.startswith("running "), (line, errfile.read_text())
+    _, pid, full = line.split()
+    out, status = [], None
     try:
-        word, full = proc.stdout.readline().split()
-        assert word == "running"
-        time.sleep(0.5)  # well inside the 200 s run
+        # well inside the 200 s run: its set-up (the trajectory sampled) takes about 0.2 %
+        # of the run's time, a fifth of this wait or less, at any pace
+        time.sleep(max(0.2, 0.01 * float(full)))
         t0 = time.monotonic()
-        proc.send_signal(sig)
-        out, err = proc.communicate(timeout=60)
+        os.kill(int(pid), sig)
+        while status is None:
+            line = _next_line(proc, lines, timeout=60)
+            if line.startswith("exit "):
+                status = int(line.split()[1])
+            else:
+                out.append(line)
         waited = time.monotonic() - t0
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == code, err
-    assert "finished" not in out
+        if status is None:  # the child's exit line read, so that the next test reads its own
+            os.kill(int(pid), signal.SIGKILL)
+            while not _next_line(proc, lines, timeout=60).startswith("exit "):
+                pass
+    err = errfile.read_text()
+    assert status == code, err
+    assert "finished" not in "".join(out)
     last = err.strip().splitlines()[-1]
     assert last.startswith(f"interrupted ({signal.Signals(sig).name}) at ")
     # the clean-up path started within a chunk (~0.2 s on a quiet machine, about 1 % of the

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 from pathlib import Path
 
 import control as ct
@@ -16,13 +17,22 @@ from muarc.output_guards import WriterLock
 from muarc.outputs import MANIFEST
 
 
-@pytest.fixture
-def exported(tmp_path):
-    """K.json (a hand-written controller) and its export in tmp_path/c."""
-    k = tmp_path / "K.json"
+@pytest.fixture(scope="module")
+def exported_once(tmp_path_factory):
+    """K.json (a hand-written controller) and its export in c, once for the module."""
+    wd = tmp_path_factory.mktemp("exported")
     K = ct.ss(ct.tf([10.0, 100.0], [1.0, 1000.0]))
-    save_model(k, ModelFile(kind="controller", name="k", systems={"K": K}, data={}))
-    assert main(_export(tmp_path)) == 0
+    save_model(wd / "K.json", ModelFile(kind="controller", name="k", systems={"K": K}, data={}))
+    assert main(_export(wd)) == 0
+    return wd
+
+
+@pytest.fixture
+def exported(exported_once, tmp_path):
+    """K.json and its export in tmp_path/c: a copy of the module's (its manifest names the
+    files by their relative paths, sizes and hashes, so the copy is an export folder alike)."""
+    shutil.copy2(exported_once / "K.json", tmp_path / "K.json")
+    shutil.copytree(exported_once / "c", tmp_path / "c", symlinks=True)
     return tmp_path
 
 

@@ -148,9 +148,12 @@ def test_output_folders_are_muarc_outputs(tmp_path, capsys, contract):
     # previous muarc output, and a folder holding the user's files is refused even with --force
     from muarc.outputs import read_manifest
 
-    wd, _ = contract
+    wd, rc = contract
     c = tmp_path / "c"
-    assert main(["export", str(wd / "K.json"), "--c", str(c), "--quiet"]) == 0
+    # the contract's export of the same K.json, copied (the manifest names the files by
+    # relative path, size and SHA-256): the folder export writes, here to be written again
+    assert rc == 0
+    shutil.copytree(wd / "c", c, symlinks=True)
     assert read_manifest(c)["kind"] == "export" and "muarc_K.h" in read_manifest(c)["files"]
     argv = ["export", str(wd / "K.json"), "--c", str(c), "--quiet"]
     assert "holds a previous muarc output; pass --force" in _fails(argv, capsys)

@@ -58,8 +58,9 @@ def user_run(tmp_path_factory):
                "--sample-rate", "5000")  # fmt: skip
         _muarc("analyze", "K.json", "model.json", "--out", "report")
         _muarc("export", "K.json", "--c", "c_out")
+        # the tests read its metrics.json only, not its tracking figure
         _muarc("simulate", "K.json", "--twin", "--runtime", "python", "--duration",
-               str(DURATION), "--out", "sim_python")  # fmt: skip
+               str(DURATION), "--out", "sim_python", "--no-figures")  # fmt: skip
     return wd
 
 

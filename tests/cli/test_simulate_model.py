@@ -107,8 +107,10 @@ def test_options(files, tmp_path, capsys):
 ])  # fmt: skip
 def test_unstable_loop_exits_nonzero_with_one_line(files, tmp_path, capsys, controller, model,
                                                    starts):  # fmt: skip
+    # the outputs are written before the error; the figures of simulate are
+    # test_simulate_on_the_model's, those of a loop that does not settle the twin test's below
     argv = ["simulate", str(files / controller), "--model", str(files / model), "--out",
-            str(tmp_path / "sim"), "--quiet"]  # fmt: skip
+            str(tmp_path / "sim"), "--quiet", "--no-figures"]  # fmt: skip
     assert main(argv) == 1
     cap = capsys.readouterr()
     lines = cap.err.strip().splitlines()

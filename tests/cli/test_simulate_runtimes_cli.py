@@ -176,6 +176,19 @@ def _export(files, where) -> None:
     assert main(["export", str(files / "K.json"), "--c", str(where), "--quiet"]) == 0
 
 
+@pytest.fixture(scope="module")
+def exported(files, tmp_path_factory):
+    """``muarc export`` of K.json, once for the tests below that tamper with a copy of it."""
+    c = tmp_path_factory.mktemp("exported") / "c"
+    _export(files, c)
+    return c
+
+
+def _copy(exported, where):
+    # the manifest names the files by relative path, size and SHA-256: a copy is the export
+    shutil.copytree(exported, where, symlinks=True)
+
+
 def _refused(files, c_dir, capsys, marker) -> str:
     rc = main(["simulate", str(files / "K.json"), "--twin", "--duration", "1.6", "--runtime", "c",
                "--c-dir", str(c_dir), "--quiet"])  # fmt: skip
@@ -196,30 +209,32 @@ def test_c_dir_without_a_manifest_is_refused(files, tmp_path, capsys, evil):
 
 
 @needs_cc
-def test_c_dir_with_an_added_file_is_refused(files, tmp_path, capsys, evil):
+def test_c_dir_with_an_added_file_is_refused(files, exported, tmp_path, capsys, evil):
     src, marker = evil
     c = tmp_path / "c"
-    _export(files, c)
+    _copy(exported, c)
     shutil.copy(src, c / "zz_extra.c")
     line = _refused(files, c, capsys, marker)
     assert f"{c / 'zz_extra.c'}: not written by muarc export (not in the export manifest)" in line
 
 
 @needs_cc
-def test_c_dir_with_a_changed_file_is_refused(files, tmp_path, capsys, evil):
+def test_c_dir_with_a_changed_file_is_refused(files, exported, tmp_path, capsys, evil):
     src, marker = evil
     c = tmp_path / "c"
-    _export(files, c)
+    _copy(exported, c)
     (c / "muarc_K_ss.c").write_text((c / "muarc_K_ss.c").read_text() + src.read_text())
     line = _refused(files, c, capsys, marker)
     assert f"{c / 'muarc_K_ss.c'}: changed since muarc export wrote it" in line
 
 
 @needs_cc
-def test_c_dir_with_a_link_in_place_of_a_listed_file_is_refused(files, tmp_path, capsys, evil):
+def test_c_dir_with_a_link_in_place_of_a_listed_file_is_refused(
+    files, exported, tmp_path, capsys, evil
+):
     src, marker = evil
     c = tmp_path / "c"
-    _export(files, c)
+    _copy(exported, c)
     (c / "muarc_K_ss.c").unlink()
     (c / "muarc_K_ss.c").symlink_to(src)
     line = _refused(files, c, capsys, marker)
@@ -227,16 +242,17 @@ def test_c_dir_with_a_link_in_place_of_a_listed_file_is_refused(files, tmp_path,
 
 
 @needs_cc
-def test_c_dir_written_by_export_runs(files, tmp_path, capsys, monkeypatch):
+def test_c_dir_written_by_export_runs(files, exported, tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
-    c = tmp_path / "c"
-    _export(files, c)
+    c = exported  # read only: the C runtime compiles it in a temporary folder
+    before = {p.name: p.read_bytes() for p in c.iterdir()}
     rc = main(["simulate", str(files / "K.json"), "--twin", "--duration", "1.6", "--runtime", "c",
                "--c-dir", str(c)])  # fmt: skip
     out, err = capsys.readouterr()
     assert rc == 0 and out.splitlines()[-1].startswith("eM ")
     assert f"of prefix muarc_K from {c}" in err
     assert not list(tmp_path.glob("muarc-sim-c-*"))  # the temporary folder is gone
+    assert {p.name: p.read_bytes() for p in c.iterdir()} == before
 
 
 # --- the --runtime c temporary folder -----------------------------------------------------

@@ -13,7 +13,8 @@ from muarc.io import FRFData, load_model, write_frf
 @pytest.fixture(scope="module")
 def frf(tmp_path_factory):
     d = tmp_path_factory.mktemp("tune")
-    w = 2 * np.pi * np.geomspace(1.0, 400.0, 300)
+    # a smooth mass line: 100 lines (about 40 a decade) keep each phase step of 1 + L small
+    w = 2 * np.pi * np.geomspace(1.0, 400.0, 100)
     H = 1.0 / (2.0 * (1j * w) ** 2 + 5.0 * 1j * w) * np.exp(-1j * w * 1e-4)
     return write_frf(d / "mass.csv", FRFData(w, H))
 

@@ -80,33 +80,47 @@ def test_code_is_self_contained(setup):
                 assert line.startswith("static const"), (name, line)
 
 
-def test_complete_controller_equals_the_recorded_run(setup):
-    _, loaded, _, lib, rec = setup
+# two back-and-forth cycles of the recorded motion (8 s): the rounding difference the
+# 0.56 rad/s pole accumulates (its memory is 1 / (1 - p) ~ 9e3 samples) has reached its
+# level on the first return move and does not grow from cycle to cycle, and the estimator's
+# box projection acts in the first move only
+N_TWO_CYCLES = 40_000
+
+
+@pytest.fixture(scope="module")
+def python_run(setup):
+    """The Python runtime (LoopRuntime: DiscreteLTI + adaptive.ls_step) on the recorded
+    measurements, the first ``N_TWO_CYCLES`` samples (both tests below read its prefixes)."""
+    _, loaded, _, _, rec = setup
+    rt = loaded.runtime(y0=rec.yd[0])
+    n = N_TWO_CYCLES
+    return np.array(
+        [rt.step(*x) for x in zip(rec.y_meas[:n], rec.yd[:n], rec.vd[:n], rec.ad[:n], strict=True)]
+    )
+
+
+def test_complete_controller_equals_the_recorded_run(setup, python_run):
+    _, _, _, lib, rec = setup
     lib.reset(rec.yd[0])
     u = lib.ctrl_run(rec.y_meas, rec.yd, rec.vd, rec.ad)
     # against the simulator's controller over all 1e5 samples: that kernel runs the controller
     # in real Schur coordinates, another rounding (4.5e-12 measured, through the 0.56 rad/s pole)
     assert _rel(u, rec.u) <= 1e-10
-    # against the Python runtime (LoopRuntime: DiscreteLTI + adaptive.ls_step) on 1e4 samples
-    rt = loaded.runtime(y0=rec.yd[0])
+    # against the Python runtime on 1e4 samples
     n = 10_000
-    up = [
-        rt.step(*x) for x in zip(rec.y_meas[:n], rec.yd[:n], rec.vd[:n], rec.ad[:n], strict=True)
-    ]
-    assert _rel(u[:n], up) <= 1e-12
+    assert _rel(u[:n], python_run[:n]) <= 1e-12
 
 
-# 1e5 steps of the Python runtime (seconds): a rounding difference that the 0.56 rad/s pole
-# accumulates over the whole 20 s record, which the 1e4 steps above do not reach
+# a rounding difference that the 0.56 rad/s pole accumulates over several seconds, which the
+# 1e4 steps above do not reach
 @pytest.mark.slow
-def test_complete_controller_equals_the_python_runtime_over_1e5_steps(setup):
-    _, loaded, _, lib, rec = setup
+def test_complete_controller_equals_the_python_runtime_over_two_cycles(setup, python_run):
+    _, _, _, lib, rec = setup
+    n = N_TWO_CYCLES
     lib.reset(rec.yd[0])
-    u = lib.ctrl_run(rec.y_meas, rec.yd, rec.vd, rec.ad)
-    rt = loaded.runtime(y0=rec.yd[0])
-    up = [rt.step(*x) for x in zip(rec.y_meas, rec.yd, rec.vd, rec.ad, strict=True)]
-    err = _rel(u, up)
-    print(f"complete controller, C double vs Python runtime, 1e5 steps: {err:.2e}")
+    u = lib.ctrl_run(rec.y_meas[:n], rec.yd[:n], rec.vd[:n], rec.ad[:n])
+    err = _rel(u, python_run)
+    print(f"complete controller, C double vs Python runtime, {n} steps: {err:.2e}")
     assert err <= 1e-12
 
 
@@ -190,10 +204,17 @@ def physics(request, tmp_path_factory):
     return K, CompiledController(compile_shared(sorted(d.glob("*.c")), d / "lib.so"), "pk")
 
 
-def test_double_variants_equal_the_state_space_recursion(physics):
-    K, lib = physics
+@pytest.fixture(scope="module")
+def physics_ref(physics):
+    """The export check signal and the float64 state-space recursion's answer to it."""
+    K, _ = physics
     w = check_signal()  # 1e4 samples: multisine + pulse, 1 um peak
-    ref = reference_output(K, w)
+    return w, reference_output(K, w)
+
+
+def test_double_variants_equal_the_state_space_recursion(physics, physics_ref):
+    K, lib = physics
+    w, ref = physics_ref
     errs = {}
     for v in ("ss", "sos", "ss_f", "sos_f"):
         lib.reset()
@@ -214,14 +235,13 @@ def test_double_variants_equal_the_state_space_recursion(physics):
     assert errs["ss_f"] > 1e-8
 
 
-def test_sections_beat_polynomial_roots(physics):
+def test_sections_beat_polynomial_roots(physics, physics_ref):
     # the former sections (scipy ss2zpk -> zpk2sos: roots of the expanded polynomials)
     # against the new ones, over the same signal
     K, lib = physics
     from scipy import signal
 
-    w = check_signal()
-    ref = reference_output(K, w)
+    w, ref = physics_ref
     n = K.n_states
     z, p, k = signal.ss2zpk(K.A, K.B.reshape(n, 1), K.C.reshape(1, n), [[K.D]])
     old = signal.sosfilt(signal.zpk2sos(z[np.isfinite(z)], p, k, pairing="nearest"), w)

@@ -92,9 +92,15 @@ def test_auto_split_on_the_paper_model():
         auto_split(W, ct.frd(1 / (s * (s + 10)), W).frdata[0, 0])
 
 
-def test_identify_twin_data_without_variances():
+@pytest.fixture(scope="module")
+def twin_without_variances():
+    """The twin's FRF without its variances identified with the defaults and the record."""
     d = twin_data()
-    res = identify_from_data(frf_without_variance(d), record=d.tracking)
+    return identify_from_data(frf_without_variance(d), record=d.tracking)
+
+
+def test_identify_twin_data_without_variances(twin_without_variances):
+    res = twin_without_variances
     assert res.variance_estimated
     assert res.fit_percent > 95.0
     st_ = res.stage
@@ -111,10 +117,10 @@ def test_identify_twin_data_without_variances():
     assert s["time_domain"]["beta_estimated"] and s["stage"]["modes"][0]["omega_r_rad_s"] > 0
 
 
-def test_estimated_variances_fit_as_well_as_measured_ones():
-    d = twin_data()
-    a = identify_from_data(d.frf, weight=False)
-    b = identify_from_data(frf_without_variance(d), weight=False)
+def test_estimated_variances_fit_as_well_as_measured_ones(twin_without_variances):
+    a = identify_from_data(twin_data().frf, weight=False)
+    # the weight and the record come after the fit: its fit is that of weight=False
+    b = twin_without_variances
     assert abs(a.fit_percent - b.fit_percent) < 1.0
     assert b.stage.omega_r == pytest.approx(a.stage.omega_r, rel=2e-3)
 
@@ -131,7 +137,8 @@ def test_frf_from_multisine_record_equals_the_measurement():
 def test_rational_structure():
     s = ct.tf("s")
     P = 3.0 * (s + 20) / ((s + 2) * (s**2 + 8 * s + 400))
-    w = np.geomspace(0.5, 500, 300)
+    # exact data of three poles and a zero: 20 lines a decade determine them
+    w = np.geomspace(0.5, 500, 60)
     res = identify_from_data(ct.frd(P, w), structure="rational", orders=(1, 3), weight=True)
     assert res.fit_percent > 99.99
     assert res.nominal.nstates == 3
@@ -213,8 +220,11 @@ def test_spread_of_several_machines_is_covered_by_the_weight():
     f1, H1 = ph.measured_frf(st1, np.random.default_rng(1), noise=NOISE)
     f2, H2 = ph.measured_frf(st2, np.random.default_rng(2), noise=NOISE)
     frd1, frd2 = ct.frd(H1, 2 * np.pi * f1), ct.frd(H2, 2 * np.pi * f2)
-    one = identify_from_data(frd1, structure="auto")
-    two = identify_from_data(frd1, structure="auto", spread=(frd2,))
+    # the spread enters only the weight: the structure is given, the one the search picks for
+    # this FRF (rigid body + 1 mode + delay), which gives the same fit without the search
+    kw = {"structure": "rigid", "n_modes": 1}
+    one = identify_from_data(frd1, **kw)
+    two = identify_from_data(frd1, spread=(frd2,), **kw)
     w = 2 * np.pi * f1
     dev = np.abs(H2 / two.nominal_response(w) - 1)
     W1 = np.abs(ct.frequency_response(one.weight.tf, w).complex.ravel())
@@ -227,8 +237,10 @@ def test_spread_outside_the_band_is_refused():
     st1 = measured("belt_drive")
     _, w, H = st1
     far = ct.frd(H, w * 1e4)
+    # the spread is checked by the weight, after any fit: a fixed structure (the belt drive's
+    # rigid body + 1 mode) instead of the structure search
     with pytest.raises(FitError, match="do not overlap the fit band"):
-        identify_from_data(ct.frd(H, w), structure="auto", spread=(far,))
+        identify_from_data(ct.frd(H, w), structure="rigid", n_modes=1, spread=(far,))
 
 
 @pytest.mark.parametrize(

@@ -24,7 +24,7 @@ Examples
 --------
 >>> from muarc.controllers import DiscreteLTI
 >>> K = DiscreteLTI([[0.999, 0.0], [0.01, 0.9]], [1.0, 0.0], [0.0, 50.0], 2.0, 1e-4)
->>> chk = check_variants(K, compiled=None)
+>>> chk = check_variants(K, compiled=None, n=2000)  # a shorter record than the default
 >>> [(v.variant, v.usable) for v in chk.variants]
 [('ss', True), ('ss_f', True), ('sos', True), ('sos_f', True)]
 >>> chk.compiled

@@ -11,6 +11,7 @@ within gamma (1 + 2e-3) (the controller is built at gamma (1 + 2e-4)).
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import sys
 import warnings
@@ -42,6 +43,13 @@ def _problem(name):
     return hinf_problems.load_problems([name])[0]
 
 
+@functools.cache
+def _solution(name):
+    """The LMI design of a benchmark plant, solved once for the tests that share it."""
+    pr = _problem(name)
+    return hinf_lmi_synthesis(*pr.arrays, pr.nmeas, pr.ncont)
+
+
 def _loop(arrays, sol, nmeas, ncont):
     cl = lft_lower_arrays(arrays, (sol.ak, sol.bk, sol.ck, sol.dk), nmeas, ncont)
     mre = float(np.linalg.eigvals(cl[0]).real.max())
@@ -61,7 +69,7 @@ def _slicot_gamma(a, b, c, d, nmeas, ncont, start):
 @pytest.mark.parametrize("name", ["AC4", "NN13", "NN14"])
 def test_regular_gamma_matches_slicot_and_loop_is_certified(name):
     pr = _problem(name)
-    sol = hinf_lmi_synthesis(*pr.arrays, pr.nmeas, pr.ncont)
+    sol = _solution(name)
     assert isinstance(sol, LmiHinfSolution)
     g_sl = _slicot_gamma(*pr.arrays, pr.nmeas, pr.ncont, 10 * sol.gamma)
     assert sol.gamma == pytest.approx(g_sl, rel=1e-3)
@@ -89,7 +97,7 @@ def test_scalar_plant_known_optimum():
 def test_d22_nonzero_is_handled_by_loop_transformation():
     pr = _problem("AC4")
     a, b, c, d = (x.copy() for x in pr.arrays)
-    ref = hinf_lmi_synthesis(a, b, c, d, pr.nmeas, pr.ncont)
+    ref = _solution("AC4")  # the D22 = 0 design (shared with the regular-gamma test)
     d[-pr.nmeas :, -pr.ncont :] = [[0.7], [-0.3]]
     sol = hinf_lmi_synthesis(a, b, c, d, pr.nmeas, pr.ncont)
     assert sol.gamma == pytest.approx(ref.gamma, rel=1e-3)  # D22 does not change gamma_opt

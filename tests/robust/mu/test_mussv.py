@@ -135,11 +135,12 @@ def test_frd_input():
     G = ct.tf2ss(ct.tf([[[1], [2, 1]], [[1, 0], [3]]], [[[1, 1], [1, 2]], [[1, 3], [1, 1]]]))
     w = np.logspace(-1, 2, 30)
     frd = ct.frd(G, w)
-    r = mussv(frd, [[1, 1], [1, 1]])
+    # frequency handling and the upper bound only: no lower bounds
+    r = mussv(frd, [[1, 1], [1, 1]], lower=False)
     np.testing.assert_allclose(r.omega, w)
     assert r.peak_omega == pytest.approx(w[np.argmax(r.upper)])
     stack = np.moveaxis(G(1j * w), -1, 0)
-    r2 = mussv(stack, [[1, 1], [1, 1]])
+    r2 = mussv(stack, [[1, 1], [1, 1]], lower=False)
     np.testing.assert_allclose(r.upper, r2.upper, rtol=1e-9)
     assert r2.omega is None and r2.peak_omega is None
 
@@ -178,8 +179,8 @@ def test_invariants(problem, alpha):
     assert r.upper <= np.linalg.norm(M, 2) * (1 + 1e-9)
     if all(b.rows == b.cols for b in bs.blocks):
         assert rho <= r.lower * (1 + 1e-9)
-    # homogeneity μ(αM) = |α| μ(M)
-    ra = mussv(alpha * M, blk)
+    # homogeneity μ(αM) = |α| μ(M) (of the upper bound: its lower bound is not used)
+    ra = mussv(alpha * M, blk, lower=False)
     assert ra.upper == pytest.approx(abs(alpha) * r.upper, rel=1e-5)
     # block-compatible unitary and diagonal transformations
     Ul, Ur = [], []

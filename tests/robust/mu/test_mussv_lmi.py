@@ -51,7 +51,7 @@ def test_bisection_reference_paper_like():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ref = lmi_upper_bound(M, [[1, 1], [2, 2]], rtol=1e-7)
-    assert mussv(M, [[1, 1], [2, 2]]).upper == pytest.approx(ref, rel=1e-5)
+    assert mussv(M, [[1, 1], [2, 2]], lower=False).upper == pytest.approx(ref, rel=1e-5)
 
 
 def test_lmi_import_error_message(monkeypatch):

@@ -48,7 +48,7 @@ def test_real_bound_below_complex_bound():
     rng = np.random.default_rng(12)
     M = crandn(rng, 8, 2, 2)
     r_mixed = mussv(M, [[-1, 0], [1, 1]])
-    r_cplx = mussv(M, [[1, 1], [1, 1]])
+    r_cplx = mussv(M, [[1, 1], [1, 1]], lower=False)  # only its upper bound is compared
     assert np.all(r_mixed.upper <= r_cplx.upper * (1 + 1e-7))
     assert_lower_within_upper(M, r_mixed)
     assert r_mixed.upper_method == "dg_mixed"
@@ -99,7 +99,8 @@ def test_mixed_invariants(blk, seed, alpha):
     r = mussv(M, blk)
     assert_lower_within_upper(M, r)
     assert real_spectral_radius(M) <= r.lower * (1 + 1e-9)  # Δ = δI is admissible
-    ra = mussv(alpha * M, blk)  # real α only: a complex α is not absorbed by real blocks
+    # real α only: a complex α is not absorbed by real blocks; only the upper bound is used
+    ra = mussv(alpha * M, blk, lower=False)
     assert ra.upper == pytest.approx(abs(alpha) * r.upper, rel=rel, abs=1e-9)
     d = np.exp(rng.uniform(-1.5, 1.5, bs.nblocks))
     Dl = np.diag(np.repeat(d, bs.out_sizes))

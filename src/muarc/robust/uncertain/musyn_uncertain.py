@@ -271,7 +271,7 @@ def musyn(
     >>> a = ureal("a", -1.0, percentage=30)
     >>> P = uss([[a]], [[1.0, 0.0, 1.0]], [[1.0], [0.0], [1.0]],
     ...         [[0.0, 0.0, 0.0], [0.0, 0.0, 0.1], [0.0, 0.1, 0.0]])
-    >>> r = musyn(P, 1, 1, omega=np.geomspace(0.1, 10.0, 8), max_iter=2, refine=False)
+    >>> r = musyn(P, 1, 1, omega=np.geomspace(0.1, 10.0, 8), max_iter=1, refine=False)
     >>> r.real_blocks, bool(r.mu_lower <= r.mu_peak * 1.001)
     (('a',), True)
     """

@@ -39,9 +39,10 @@ def test_first_order_margin_is_analytic():
 
 
 def test_closed_loop_margin_destabilizer_and_wcgain_cross_check():
-    # five robstab runs and one wcgain run: about 10 s of CPU
+    # five robstab runs and one wcgain run, each on a 20-point base grid that its
+    # sweep refines around the peak
     S = _closed_loop()
-    r = robgain(S, 1.5, rtol=1e-3)
+    r = robgain(S, 1.5, rtol=1e-3, n_grid=20)
     assert 0 < r.lower <= r.upper <= r.lower * (1 + 1e-3)
     assert r.nominal_gain < 1.5
     # verified by substitution: the perturbation reaches the level ...
@@ -52,7 +53,7 @@ def test_closed_loop_margin_destabilizer_and_wcgain_cross_check():
     assert abs(S.atoms["k"].to_normalized(r.destabilizing["k"])) <= r.upper * (1 + 1e-9)
     assert hinfnorm(r.destabilizing["delta"])[0] <= r.upper * (1 + 1e-6)
     # the worst-case gain at the margin's level is the level
-    w_up = wcgain(at_level(S, r.upper))
+    w_up = wcgain(at_level(S, r.upper), n_grid=20)
     assert w_up.lower >= 1.5 * (1 - 1e-6)
     # the curve at the critical frequency brackets the level at the margin
     c = wcgain_curve(at_level(S, r.upper), [r.critical_frequency])

@@ -55,7 +55,7 @@ def test_damping_crossing_routh_hurwitz():
     # ω = sqrt(k) of the destabilising k.
     c = ureal("c", 0.4, plusminus=0.2)
     k = ureal("k", 4.0, plusminus=1.0)
-    r = robstab(second_order(c, k))
+    r = robstab(second_order(c, k), n_grid=20)  # the base grid is refined at the peak
     # lower: a μ upper bound on a refined grid, pruned at 1 % (prune_rtol)
     assert 2.0 * 0.99 <= r.lower <= 2.0 * (1 + 1e-9)
     assert r.upper == pytest.approx(2.0, rel=1e-6)
@@ -90,7 +90,7 @@ def test_third_order_routh_closed_form_not_robustly_stable():
     a0 = ureal("a0", 4.0, plusminus=1.0)
     G = uss([[0, 1, 0], [0, 0, 1], [-a0, -a1, -a2]], [[0], [0], [1]], [[1, 0, 0]], [[0]])
     alpha = 4.5 - np.sqrt(16.25)
-    r = robstab(G)
+    r = robstab(G, n_grid=20)  # one crossing: the base grid is refined at the peak
     assert r.upper == pytest.approx(alpha, rel=1e-6)
     assert alpha * (1 - 2e-2) <= r.lower <= alpha * (1 + 1e-9)
     assert r.critical_frequency == pytest.approx(np.sqrt(3.0 - alpha), rel=1e-5)
@@ -156,8 +156,12 @@ def test_q1q2_loop_hurwitz_crossing():
     assert r.critical_frequency == pytest.approx(np.sqrt(w2 - 1.0), rel=1e-5)
 
 
-def dense_sampled_margin(sys, n_dir=160):
-    """Smallest destabilising scale over rays through a dense set of box directions."""
+def dense_sampled_margin(sys, n_dir=80):
+    """Smallest destabilising scale over rays through a dense set of box directions.
+
+    80 rays 4.5° apart, both negative axes among them; in the loops below every ray
+    with δ_m = −1 after scaling to the box (a quarter of them) meets m = 0 at 10/3.
+    """
     model = LoopModel(sys)
     idx = model.real_idx
     assert len(idx) == 2
@@ -209,6 +213,7 @@ def test_bounds_bracket_dense_sampling_repeated_mass():
     assert T.repetitions == {"k": 1, "m": 2}
     r = robstab(T)
     sampled = dense_sampled_margin(T)
+    assert sampled == pytest.approx(10.0 / 3.0, rel=1e-6)  # m → 0 first, as above
     assert r.lower <= sampled * (1 + 1e-9)
     assert r.upper <= sampled * (1 + 1e-6)
     assert r.lower >= 0.95 * sampled  # measured gap ≈ 1–3 % (reported)

@@ -12,7 +12,7 @@ from muarc.uncertain import ureal, uss, usubs, wcdiskmargin
 def test_third_order_loop_against_a_gain_grid():
     # L = k/(s+1)^3, k ∈ [1, 3]: brute force over a dense grid of k
     L = uss(ct.tf([1.0], [1.0, 3.0, 3.0, 1.0])) * ureal("k", 2.0, plusminus=1.0)
-    r = wcdiskmargin(L)
+    r = wcdiskmargin(L, n_grid=30)  # a smooth loop: the refined base grid finds its peak
     grid = [diskmargin(usubs(L, {"k": k})).disk_margin for k in np.linspace(1.0, 3.0, 41)]
     brute = min(grid)
     assert r.lower <= brute * (1 + 1e-6)
@@ -27,7 +27,7 @@ def test_third_order_loop_against_a_gain_grid():
 def test_plant_and_controller_form_equals_the_loop():
     k = ureal("k", 2.0, plusminus=1.0)
     P = uss(ct.tf([1.0], [1.0, 3.0, 3.0, 1.0])) * k
-    r1 = wcdiskmargin(P, ct.tf([1.0], [1.0]), rtol=1e-2)
+    r1 = wcdiskmargin(P, ct.tf([1.0], [1.0]), rtol=1e-2, n_grid=30)
     assert 0.55 * (1 - 2e-2) <= r1.lower <= r1.upper <= 0.553 * (1 + 2e-2)
 
 

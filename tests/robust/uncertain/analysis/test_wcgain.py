@@ -10,7 +10,7 @@ from muarc.uncertain import ultidyn, ureal, usample, uss, wcgain
 
 def test_static_gain_worst_case_at_dc():
     k = ureal("k", 1.0, percentage=20)
-    r = wcgain(uss(ct.tf([1.0], [1.0, 1.0])) * k)
+    r = wcgain(uss(ct.tf([1.0], [1.0, 1.0])) * k, n_grid=20)  # a monotone roll-off
     assert r.lower == pytest.approx(1.2, rel=1e-9)
     assert r.upper == pytest.approx(1.2, rel=1e-6)
     assert r.worst_perturbation["k"] == pytest.approx(1.2)
@@ -23,7 +23,7 @@ def test_resonance_peak_closed_form():
     # worst case over c ∈ [0.2, 0.4] (k = 4) is the smallest damping
     c = ureal("c", 0.3, plusminus=0.1)
     G = uss([[0, 1], [-4, -c]], [[0], [1]], [[1, 0]], [[0]])
-    r = wcgain(G)
+    r = wcgain(G, n_grid=20)  # the base grid is refined around the one resonance
     exact = 1.0 / (0.2 * np.sqrt(4.0 - 0.01))
     assert r.lower == pytest.approx(exact, rel=1e-8)
     assert exact * (1 - 1e-8) <= r.upper <= exact * 1.01  # grid rounding ~1e-10

@@ -321,13 +321,13 @@ def wcgain(
     Examples
     --------
     A first-order lag k/(s + 1) with k ∈ [0.8, 1.2]: the worst case is k = 1.2
-    at ω = 0.
+    at ω = 0 (a coarse automatic grid suffices for a response this smooth).
 
     >>> import control as ct
     >>> from muarc.uncertain import ureal, uss, wcgain
     >>> k = ureal("k", 1.0, percentage=20)
     >>> G = uss(ct.tf([1.0], [1.0, 1.0])) * k
-    >>> r = wcgain(G)
+    >>> r = wcgain(G, n_grid=10)
     >>> round(r.lower, 6), round(r.upper, 3), r.worst_perturbation["k"]
     (1.2, 1.2, 1.2)
     """
