@@ -55,9 +55,10 @@ def test_workers_of_a_local_cluster_import_nothing_from_the_current_folder(tmp_p
     toy_toml(cwd / "c.toml", 2, report="eM")
     p = subprocess.run(
         [sys.executable, "-m", "muarc.cli", "campaign", "c.toml", "--out", "o", "--workers", "2",
-         "--quiet"],
+         "--quiet", "--no-report"],
         cwd=cwd, env=toy_plugin_env(tmp_path), capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert p.returncode == 0, p.stderr
     assert not marker.exists(), p.stderr
     assert_every_run_once(read_results(cwd / "o"), 8)
+    assert not (cwd / "o" / "report.html").exists()  # --no-report: the results only

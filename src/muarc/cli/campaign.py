@@ -1,8 +1,8 @@
 """``muarc campaign``: many runs of a case over grids and random draws, on Dask.
 
 ``muarc campaign CAMPAIGN --out DIR [--runs N] [--workers N] [--scheduler ADDR]
-[--resume] [--quiet]`` runs a campaign (a TOML file or a shipped name) and
-writes ``DIR/results.parquet`` (one row per run) and ``DIR/report.html``;
+[--resume] [--quiet] [--no-report]`` runs a campaign (a TOML file or a shipped name)
+and writes ``DIR/results.parquet`` (one row per run) and ``DIR/report.html``;
 ``muarc campaign --list`` names the shipped campaigns.
 """
 
@@ -92,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         connect_timeout=args.connect_timeout,
         batch_size=args.batch_size,
+        report=not args.no_report,
     )
     print(
         f"results: {res.results} ({res.n_done} of {res.n_runs} runs; {res.n_diverged} "
@@ -140,6 +141,12 @@ def register(sub) -> None:
         help="continue the campaign in --out: compute only the missing runs",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar or messages")
+    p.add_argument(
+        "--no-report",
+        action="store_true",
+        help="write OUT/results.parquet only, no report (quicker, e.g. for a batch of "
+        "campaigns summarised elsewhere)",
+    )
     p.add_argument(
         "--batch-size",
         type=integer_at_least(1),
