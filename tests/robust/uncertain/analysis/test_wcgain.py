@@ -89,3 +89,24 @@ def test_matlab_two_mass_no_crash_when_no_certificate_is_feasible():
     assert r.lower == pytest.approx(1.047454931818602, rel=1e-9)
     assert r.worst_perturbation == pytest.approx({"k": 0.8, "m1": 1.2, "m2": 1.2})
     assert hinfnorm(r.worst_sample)[0] == pytest.approx(r.lower, rel=1e-9)
+
+
+def test_peak_first_solved_below_the_worst_case_is_solved_to_its_fixed_point():
+    # on a 20-point grid the peak frequency's tier-1 solve starts at 1.5× the nominal
+    # gain, below the worst case: its one certificate gives 2.027 (8 % above the true
+    # 1.88087), which was reported as the bound; it is now iterated from above
+    c = ureal("c", 0.5, percentage=40)
+    k = ureal("k", 3.0, percentage=30)
+    G = uss([[0, 1], [-k, -c]], [[0], [1]], [[1, 0]], [[0]]) * ct.tf([2.0], [1.0, 2.0])
+    r = wcgain(G, n_grid=20)
+    assert r.lower == pytest.approx(1.88087048633, rel=1e-9)
+    assert r.lower <= r.upper <= r.lower * (1 + 1e-6)
+    assert r.status == "worst-case gain bounds"
+
+
+def test_status_says_when_the_bracket_is_loose():
+    from muarc.robust.uncertain.analysis.wcgain import _status
+
+    assert _status(1.88, 1.8801, 2.0, False) == "worst-case gain bounds"
+    assert "loose: the upper bound is 0.0844 relative above" in _status(1.88, 2.0387, 2.0, False)
+    assert "loose" in _status(0.0, 1.0, 2.0, False)

@@ -91,6 +91,10 @@ class WcgainResult:
     seconds: float = 0.0
 
 
+class _Open(tuple):
+    """A tier-1 certificate (X_ul, X_ur, G) of a γ′ found from below: not a fixed point."""
+
+
 class GainProblem:
     """Per-frequency worst-case gain bound (value = γ) for :class:`Sweep`."""
 
@@ -186,10 +190,27 @@ class GainProblem:
         and :meth:`evaluate` gives the smallest γ′ its scalings certify; the next γ
         is γ′ (typically 3–5 rounds to 1e-3), or, when the scalings certify no
         finite γ′, γ is moved towards the μ = 1 boundary (β < 1) or raised (β ≥ 1).
+        A start below the worst-case gain (β ≥ 1, γ′ > γ) ends after one solve with
+        γ′; its certificate is returned marked :class:`_Open` (see :meth:`polish`).
         The returned certificate may be None (nothing certified: value inf).
         """
         nom = float(np.linalg.norm(M[self.nz :, self.nw :], 2))
         gamma = max(value if np.isfinite(value) else 1.5 * max(nom, 1e-12), 1e-12)
+        best, best_sc, open_ = self._fixed_point(M, gamma, value, sc)
+        return best, (_Open(best_sc) if open_ and best_sc is not None else best_sc)
+
+    def polish(self, M: np.ndarray, value: float, sc, target: float = 0.0) -> tuple[float, Any]:
+        """The fixed point of :meth:`tier1` from above, at a peak whose tier-1 solve
+        started below the worst-case gain and stopped at its first γ′ (an
+        :class:`_Open` certificate); any other peak is kept as it is.  Elsewhere such
+        a γ′ stays: a valid, if loose, bound that the pruning only compares with the peak."""
+        if not isinstance(sc, _Open) or not value > target or not np.isfinite(value):
+            return value, sc
+        best, best_sc, _ = self._fixed_point(M, value, value, tuple(sc))
+        return best, best_sc
+
+    def _fixed_point(self, M: np.ndarray, gamma: float, value: float, sc):
+        """(best γ, its certificate, stopped below the worst-case gain) from γ."""
         best, best_sc = value, sc
         for it in range(10):
             Mg = self._scaled(M[None], np.array([gamma]))
@@ -211,12 +232,12 @@ class GainProblem:
                 break
             if v >= gamma * (1.0 - 1e-3):
                 if beta >= 1.0 or v > gamma:
-                    break
+                    return best, best_sc, v > gamma
                 # γ certified by β < 1 only: step towards the boundary μ(M_γ) = 1
                 gamma *= 0.5 * (1.0 + beta)
                 continue
             gamma = max(v, 1e-12)
-        return best, best_sc
+        return best, best_sc, False
 
     def tier2(self, M, values, scs):  # pragma: no cover - not used (no final check)
         return values, scs
@@ -374,7 +395,7 @@ def wcgain(
     _mu_lower_samples(model, pb, mfun, sw, r.nw, r.nz, rng, worst)
     history.append(("μ lower-bound samples", worst.gain, upper, worst.omega))
     lower = worst.gain
-    status = _status(lower, upper, rs.lower, omega is not None)
+    status = _status(lower, upper, rs.lower, omega is not None, prune_rtol)
     history.extend(("sweep " + h[0], np.nan, h[1], h[2]) for h in hist)
     return _result(
         model,
@@ -447,13 +468,20 @@ def _mu_lower_samples(model, pb, mfun, sw, nw: int, nz: int, rng, worst: _Worst)
             worst.offer(model.scaled(vals, 1.0 / max(size, 1.0)) if size > 1 else vals)
 
 
-def _status(lower: float, upper: float, rs_lower: float, given_omega: bool) -> str:
+def _status(
+    lower: float, upper: float, rs_lower: float, given_omega: bool, rtol: float = 0.01
+) -> str:
     status = "worst-case gain bounds"
     if rs_lower < 1.0:
         status = "robust stability for the ranges not certified: upper bound infinite"
+    elif np.isfinite(upper) and upper > lower * (1.0 + rtol):
+        # wider than the sweep's pruning tolerance: the worst case is not pinned down
+        gap = upper / lower - 1.0 if lower > 0.0 else np.inf
+        status += f" (loose: the upper bound is {gap:.3g} relative above the lower)"
     if lower > upper:
-        # never hidden by setting one bound to the other: with given frequencies the
-        # sample's peak can lie between them; otherwise a certificate is wrong
+        # never hidden by setting one bound to the other: the sample's peak can lie
+        # between the analysed frequencies (given ones, or the refined grid's, whose
+        # golden section stops at a relative width of 1e-4)
         status += (
             f" (the sampled peak gain {lower:.9g} exceeds the bound {upper:.9g} of the analysed "
             "frequencies" + (": its frequency is not among them)" if given_omega else ")")
