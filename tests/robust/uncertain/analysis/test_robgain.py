@@ -60,6 +60,16 @@ def test_closed_loop_margin_destabilizer_and_wcgain_cross_check():
     assert c.lower[0] <= c.upper[0] and c.upper[0] >= 1.5 * (1 - 1e-6)
 
 
+def test_destabilizer_a_rounding_above_the_margin_counts():
+    # level 1.2 = the gain at k = 1.2, δ = 1: at α = α* = 1 robstab's destabiliser has
+    # m_up a rounding above 1 (bracketed from above) and reaches the level: upper ≈ 1
+    G = uss(ct.tf([1.0], [1.0, 1.0])) * ureal("k", 1.0, percentage=20)
+    r = robgain(G, 1.2, max_iter=1)
+    assert 1.0 < r.history[0][2] <= 1.0 + 1e-9
+    assert r.upper == r.history[0][2] and r.destabilizing_gain >= 1.2
+    assert abs(r.destabilizing["k"] - 1.2) <= 1e-9
+
+
 def test_nominal_above_level_and_no_uncertainty():
     G = uss(ct.tf([2.0], [1.0, 1.0])) * ureal("k", 1.0, percentage=20)
     r = robgain(G, 1.5)

@@ -289,6 +289,24 @@ def test_boundary_root_finder_few_evaluations():
     assert model.n_eval == 12
 
 
+def test_boundary_repeated_call_reuses_the_first_result():
+    # with one real parameter every random box point is a vertex ±1: the box search
+    # asks the same question many times; only the first call evaluates
+    c = ureal("c", 0.3, plusminus=0.2)
+    model = LoopModel(second_order(c, 4.0))
+    first = model.boundary([-1.0], 3.0)
+    model.n_eval = 0
+    assert model.boundary([-1.0], 3.0) == first and model.n_eval == 0
+    assert model.boundary([1.0], 3.0) is None and model.n_eval == 12
+    assert model.boundary([1.0], 3.0) is None and model.n_eval == 12
+    # another scan range, another direction type: evaluated afresh
+    assert model.boundary([-1.0], 2.0)[0] == pytest.approx(first[0], rel=1e-9)
+    assert model.n_eval > 12
+    n = model.n_eval
+    assert model.boundary([-1.0 + 0j], 3.0)[0] == pytest.approx(first[0], rel=1e-9)
+    assert model.n_eval > n
+
+
 def test_mu_sweep_default_grid_is_the_log_grid_plus_zero_and_resonances():
     # one default grid (muarc.robust.freqresp.default_omega): the μ sweeps' options
     # add ω = 0 and ω_d + k|σ|, k = −4…4, for every pole with damping ≤ 0.3

@@ -47,6 +47,9 @@ class LoopModel:
         self.scale = max(1.0, float(np.linalg.norm(self.A, 1))) if self.A.size else 1.0
         self.n_eval = 0
         self._growth0: float | None = None  # growth of the nominal system (cached)
+        # boundary() results by (direction, t_hi, n_scan, n_bisect): the box search
+        # repeats directions (with one real parameter every box point is a vertex)
+        self._boundaries: dict[tuple, tuple[float, complex] | None] = {}
 
     # ------------------------------------------------------------- values
     def zero(self) -> list[Value]:
@@ -230,8 +233,19 @@ class LoopModel:
         ``direction`` has size 1.  The ray is scanned at ``n_scan`` points (first
         unstable one kept), then the bracket [stable, unstable] is shrunk to 1e-9
         relative; returns (t, rightmost pole at t) with the system verified unstable
-        at t, or None if stable on the whole scan.
+        at t, or None if stable on the whole scan.  A repeated call (the same
+        static direction and arguments) returns the stored result of the first.
         """
+        key = _direction_key(direction)
+        if key is not None:
+            key = (key, float(t_hi), n_scan, n_bisect)
+            if key not in self._boundaries:
+                self._boundaries[key] = self._boundary(direction, t_hi, n_scan, n_bisect)
+            return self._boundaries[key]
+        return self._boundary(direction, t_hi, n_scan, n_bisect)
+
+    def _boundary(self, direction, t_hi, n_scan, n_bisect):
+        """:meth:`boundary` without the stored results."""
         ts = t_hi * np.arange(1, n_scan + 1) / n_scan
         lo, hi, g_lo, g_hi, p_hi = 0.0, None, None, np.nan, complex(np.nan)
         for t, (g, p) in zip(ts, self._scan(direction, ts), strict=True):
@@ -322,9 +336,12 @@ class LoopModel:
         except np.linalg.LinAlgError:
             return []
         out = []
+        seen: dict[bytes, np.ndarray] = {}  # repeated box directions: one eigenvalue call
         for v in self.real_directions(rng):
             S = self.delta_matrix(v).real
-            lam = np.linalg.eigvals(np.real(M0) @ S)
+            lam = seen.get(S.tobytes())
+            if lam is None:
+                lam = seen[S.tobytes()] = np.linalg.eigvals(np.real(M0) @ S)
             lam = lam[(np.abs(lam.imag) <= 1e-10 * np.maximum(1.0, np.abs(lam))) & (lam.real > 0)]
             if lam.size:
                 out.append((float(1.0 / lam.real.max()), v))
@@ -360,6 +377,17 @@ class LoopModel:
             else:
                 out[atom.name] = complex(atom.from_normalized(complex(v)))
         return out
+
+
+def _direction_key(vals: Sequence[Value]) -> tuple | None:
+    """Exact identity of static block values (dtype, shape and bits); None if dynamic."""
+    key = []
+    for v in vals:
+        if isinstance(v, Realization):
+            return None
+        a = np.asarray(v)
+        key.append((a.dtype.str, a.shape, a.tobytes()))
+    return tuple(key)
 
 
 def _rightmost(p: np.ndarray | None) -> complex:

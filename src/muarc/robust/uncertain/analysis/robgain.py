@@ -52,6 +52,11 @@ __all__ = ["RobgainResult", "SkewedMargin", "performance_loop", "robgain", "skew
 #: norm is computed to 1e-7 relative
 _VERIFY_RTOL = 1e-6
 
+#: largest robstab upper bound m_up whose destabiliser is checked: it gives a gain
+#: ≥ γ/m_up ≥ γ·(1 − _VERIFY_RTOL), which counts as reaching the level; at the exact
+#: margin m_up lands a rounding above 1 (the destabiliser is bracketed from above)
+_M_UPPER_MAX = 1.0 / (1.0 - _VERIFY_RTOL)
+
 
 @dataclass(frozen=True)
 class RobgainResult:
@@ -182,7 +187,8 @@ def skewed_margin(
     ``loop(α)`` scales some blocks by α and keeps the others fixed; m(α) (from
     :func:`muarc.uncertain.robstab`, every block scaled together) decreases with
     α.  robstab's lower bound m_lo ≥ 1 certifies α* ≥ m_lo·α; its destabiliser with
-    m_up ≤ 1 gives α* ≤ m_up·α once ``verify(result, α)`` confirms it by
+    m_up ≤ 1 (up to the tolerance of the gain check) gives α* ≤ m_up·α once
+    ``verify(result, α)`` confirms it by
     substitution (it returns ``(ok, values, measured)``).  Safeguarded secant on
     log m against log α, started from ``alpha0`` with a first step α·m^first_power.
 
@@ -212,7 +218,7 @@ def skewed_margin(
         history.append((alpha, res.lower, res.upper))
         if res.lower >= 1.0:
             lower = max(lower, alpha * res.lower)
-        if np.isfinite(res.upper) and res.upper <= 1.0 and alpha * res.upper < upper:
+        if np.isfinite(res.upper) and res.upper <= _M_UPPER_MAX and alpha * res.upper < upper:
             ok, vals, measured = verify(res, alpha)
             if ok:
                 upper = alpha * res.upper
