@@ -103,7 +103,8 @@ def hinfnorm_arrays(a, b, c, d, *, stable: bool | None = None, rtol: float = 1e-
     (5.0252, 0.9899)
     """
     n = a.shape[0]
-    dn = float(np.linalg.norm(d, 2)) if d.size else 0.0
+    # a zero (or empty) D has norm 0: no SVD
+    dn = float(np.linalg.norm(d, 2)) if d.any() else 0.0
     if n == 0 or b.shape[1] == 0 or c.shape[0] == 0:
         return dn, np.inf
     # a caller that knows the loop is stable has its poles already: the eigenvalues
@@ -137,12 +138,9 @@ def hinfnorm_arrays(a, b, c, d, *, stable: bool | None = None, rtol: float = 1e-
         r = g * g * np.eye(m) - d.T @ d
         rb = np.linalg.solve(r, b.T)  # R^{-1} B'
         ah = a + b @ np.linalg.solve(r, d.T @ c)
-        h = np.block(
-            [
-                [ah, b @ rb],
-                [-c.T @ (np.eye(p) + d @ np.linalg.solve(r, d.T)) @ c, -ah.T],
-            ]
-        )
+        h12, h21 = b @ rb, -c.T @ (np.eye(p) + d @ np.linalg.solve(r, d.T)) @ c
+        h = np.empty((2 * n, 2 * n), np.result_type(ah, h12, h21))  # [[ah, h12], [h21, -ah']]
+        h[:n, :n], h[:n, n:], h[n:, :n], h[n:, n:] = ah, h12, h21, -ah.T
         hev = np.linalg.eigvals(h)
         scale = np.linalg.norm(h, 1)
         on = hev[(np.abs(hev.real) <= 1e-8 * (np.abs(hev) + 1e-6 * scale)) & (hev.imag > 0)]

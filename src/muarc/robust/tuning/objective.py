@@ -61,12 +61,22 @@ def _augment(arrays, nmeas: int, ncont: int, k: int) -> _Model:
 def _closed_loop(m: _Model, kk: np.ndarray):
     """Closed loop with the extra input v (at u) and output y: ``(A, [Bw Bv], [Cz; Cy], D)``."""
     e = np.linalg.inv(np.eye(kk.shape[0]) - kk @ m.d22)  # u = E (KK y_static + v)
-    f = np.eye(kk.shape[1]) + m.d22 @ e @ kk
     ek = e @ kk
-    a = m.a + m.b2 @ ek @ m.c2
-    b = np.hstack([m.b1 + m.b2 @ ek @ m.d21, m.b2 @ e])
-    c = np.vstack([m.c1 + m.d12 @ ek @ m.c2, f @ m.c2])
-    d = np.block([[m.d11 + m.d12 @ ek @ m.d21, m.d12 @ e], [f @ m.d21, m.d22 @ e]])
+    # each product shared by two blocks is formed once (the same floating-point values)
+    b2ek, d12ek, d22e = m.b2 @ ek, m.d12 @ ek, m.d22 @ e
+    f = np.eye(kk.shape[1]) + d22e @ kk
+    a = m.a + b2ek @ m.c2
+    bw, bv = m.b1 + b2ek @ m.d21, m.b2 @ e
+    cz, cy = m.c1 + d12ek @ m.c2, f @ m.c2
+    dzw, dzv, dyw = m.d11 + d12ek @ m.d21, m.d12 @ e, f @ m.d21
+    # the blocks assembled by slice assignment (np.block costs more than the products)
+    nw, nz = bw.shape[1], cz.shape[0]
+    b = np.empty((a.shape[0], nw + bv.shape[1]), np.result_type(bw, bv))
+    b[:, :nw], b[:, nw:] = bw, bv
+    c = np.empty((nz + cy.shape[0], a.shape[0]), np.result_type(cz, cy))
+    c[:nz], c[nz:] = cz, cy
+    d = np.empty((nz + cy.shape[0], nw + bv.shape[1]), np.result_type(dzw, dzv, dyw, d22e))
+    d[:nz, :nw], d[:nz, nw:], d[nz:, :nw], d[nz:, nw:] = dzw, dzv, dyw, d22e
     return a, b, c, d
 
 
@@ -81,13 +91,13 @@ def _smax(a, b, c, d, w) -> float:
     return float(np.sqrt(np.max(np.linalg.eigvalsh(t.conj().T @ t)))) if t.size else 0.0
 
 
-def _smax_pair(a, b, c, d, w1, w2) -> tuple[float, float]:
-    """:func:`_smax` at two finite frequencies, by one stacked solve (the same values)."""
+def _smax_many(a, b, c, d, ws) -> list[float]:
+    """:func:`_smax` at finite frequencies ``ws`` by one stacked solve (the same values)."""
     if not d.size or a.shape[0] == 0:
-        return _smax(a, b, c, d, w1), _smax(a, b, c, d, w2)
-    t = freqresp_arrays(a, b, c, d, np.array([w1, w2]))
+        return [_smax(a, b, c, d, w) for w in ws]
+    t = freqresp_arrays(a, b, c, d, np.array(ws))
     s = np.sqrt(np.max(np.linalg.eigvalsh(np.swapaxes(t.conj(), 1, 2) @ t), axis=1))
-    return float(s[0]), float(s[1])
+    return [float(v) for v in s]
 
 
 def _refine_peak(a, b, c, d, w0, steps=8):
@@ -99,23 +109,29 @@ def _refine_peak(a, b, c, d, w0, steps=8):
     gradient rely on.  Steps are clipped to 1 % in ``log w`` and only accepted
     when they increase ``sigma_max``.
     """
-    s0 = _smax(a, b, c, d, w0)
     if not np.isfinite(w0) or w0 == 0.0:
-        return s0, w0
+        return _smax(a, b, c, d, w0), w0
+    # sigma_max at a point and at the two points of its second difference: one solve
     lw, rel = np.log(w0), 1e-4
-    for _ in range(steps):
-        sm, sp = _smax_pair(a, b, c, d, np.exp(lw - rel), np.exp(lw + rel))
+    s0, sm, sp = _smax_many(a, b, c, d, [w0, np.exp(lw - rel), np.exp(lw + rel)])
+    for i in range(steps):
         curv = sp - 2.0 * s0 + sm
         if not curv < 0:
             break
         step = float(np.clip(0.5 * rel * (sm - sp) / curv, -1e-2, 1e-2))
-        s1 = _smax(a, b, c, d, np.exp(lw + step))
+        lw1, rel1 = lw + step, float(np.clip(abs(step), 1e-7, 1e-4))
+        if abs(step) < 1e-10 or i == steps - 1:  # the last step: no further differences
+            s1 = _smax(a, b, c, d, np.exp(lw1))
+        else:
+            s1, sm, sp = _smax_many(
+                a, b, c, d, [np.exp(lw1), np.exp(lw1 - rel1), np.exp(lw1 + rel1)]
+            )
         if not s1 > s0:
             break
-        lw, s0 = lw + step, s1
+        lw, s0 = lw1, s1
         if abs(step) < 1e-10:
             break
-        rel = float(np.clip(abs(step), 1e-7, 1e-4))
+        rel = rel1
     return s0, float(np.exp(lw))
 
 
