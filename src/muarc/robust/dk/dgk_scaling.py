@@ -391,7 +391,7 @@ def _polish_odd(omega, M, bs, d_fits, beta, odd) -> list:
         return out
 
     def lhs_all(x):
-        X = A.astype(complex).copy()
+        X = A.astype(complex)
         for (p, c), i in zip(unpack(x), idx, strict=True):
             h = np.sum(_odd_basis(omega, p) * c, axis=1)
             for r in range(bs.blocks[i].rows):
@@ -399,7 +399,7 @@ def _polish_odd(omega, M, bs, d_fits, beta, odd) -> list:
                 si = bs.in_slices[i].start + r
                 X[:, so, si] -= 1j * h
                 X[:, :, si] /= np.sqrt(1.0 + h * h)[:, None]
-        return np.linalg.norm(X, 2, axis=(1, 2))
+        return _sigma_max(X)
 
     x0 = np.concatenate([np.concatenate([np.log(odd[i].poles), odd[i].coef]) for i in idx])
     v0 = lhs_all(x0)
@@ -428,14 +428,20 @@ def _polish_odd(omega, M, bs, d_fits, beta, odd) -> list:
     return out
 
 
+def _sigma_max(X: np.ndarray) -> np.ndarray:
+    """σ̄ of each matrix of ``X`` (…, n, m): what ``np.linalg.norm(X, 2, axis=(-2, -1))``
+    computes, without its argument handling (these are the optimisers' objectives)."""
+    return np.linalg.svd(X, compute_uv=False).max(axis=-1, initial=0.0)
+
+
 def _lhs(A: np.ndarray, bs: BlockStructure, real: list[int], hv: np.ndarray) -> float:
     """σ̄((A − jH) W⁻¹) at one frequency for block-scalar h on the real blocks."""
-    X = A.astype(complex).copy()
+    X = A.astype(complex)
     for h, i in zip(hv, real, strict=True):
         so, si = bs.out_slices[i], bs.in_slices[i]
         X[so, si] -= 1j * h * np.eye(bs.blocks[i].rows)
         X[:, si] /= np.sqrt(1.0 + h * h)
-    return float(np.linalg.norm(X, 2))
+    return float(_sigma_max(X))
 
 
 def _reoptimise_h(omega, M, bs, d_fits, beta, h0, h_max) -> np.ndarray:

@@ -131,12 +131,14 @@ def g_step_bound(
     M = np.asarray(M, dtype=complex)
     pb = _GStepProblem(D_left @ M @ np.linalg.inv(D_right), bs, polish_d)
     x = np.zeros(pb.npar)
+    lam = pb.lam_max(x)  # λ_max at the current x, kept in step with it
     taus = (1e-2, 1e-4)
     if G0 is not None and pb.nb:
         x0 = pb.warm_g(G0, D_left, D_right)
-        if pb.lam_max(x0) < pb.lam_max(x):
+        lam0 = pb.lam_max(x0)
+        if lam0 < lam:
             # the start is a D,G point already: only the sharper temperature
-            x = x0
+            x, lam = x0, lam0
             taus = (1e-4,)
     if pb.npar:
         for tau in taus:
@@ -148,11 +150,12 @@ def g_step_bound(
                 method="BFGS",
                 options={"maxiter": max_iter, "gtol": 1e-9 * pb.scale},
             )
-            if pb.lam_max(res.x) <= pb.lam_max(x):
-                x = res.x
-            if pb.lam_max(x) < 0:
+            lam_res = pb.lam_max(res.x)
+            if lam_res <= lam:
+                x, lam = res.x, lam_res
+            if lam < 0:
                 break
-    beta = float(np.sqrt(max(pb.lam_max(x), 0.0)))
+    beta = float(np.sqrt(max(lam, 0.0)))
     Tl, Tr = pb.transforms(x)
     Dl, Dr = Tl @ D_left, Tr @ D_right
     Gt = pb.g_tilde(x)
@@ -175,6 +178,11 @@ class _GStepProblem:
         basis = _g_basis(bs)
         self.nb = len(basis)
         self.Bst = np.array(basis) if self.nb else np.zeros((0, *bs.delta_shape), complex)
+        self.delta_shape = bs.delta_shape
+        # G̃(x) is evaluated at every BFGS step: the (nb, Σr·Σc) matrix that
+        # np.tensordot(x, Bst, axes=1) would reshape Bst to, and the G̃ basis's ᴴ, made once
+        self.B2 = self.Bst.reshape(self.nb, int(np.prod(bs.delta_shape)))
+        self.BstH = [E.conj().T for E in self.Bst]
         logs, adds = ([], []) if not polish_d else _d_generators(bs)[:2]
         self.nth, self.nad = len(logs), len(adds)
         self.Pm = np.array([p for p, _ in logs]) if self.nth else np.zeros((0, n))
@@ -198,18 +206,21 @@ class _GStepProblem:
 
     def g_tilde(self, x: np.ndarray) -> np.ndarray | None:
         """G̃ of x (None without real blocks)."""
-        return np.tensordot(x[self.nth + self.nad :], self.Bst, axes=1) if self.nb else None
+        if not self.nb:
+            return None
+        return np.dot(x[None, self.nth + self.nad :], self.B2).reshape(self.delta_shape)
 
     def parts(self, x: np.ndarray):
-        """(A, H, G̃, T_l, T_r⁻¹) at x, H the Hermitian matrix whose λ_max is the bound²."""
+        """(A, H, G̃, T_l, T_r⁻¹, Aᴴ) at x, H the Hermitian matrix whose λ_max is the bound²."""
         Tl, Tr = self.transforms(x)
         Tri = np.linalg.inv(Tr)
         A = Tl @ self.A0 @ Tri
+        Ah = A.conj().T
         Gt = self.g_tilde(x)
-        H = A.conj().T @ A
+        H = Ah @ A
         if Gt is not None:
-            H = H + 1j * (Gt @ A - A.conj().T @ Gt.conj().T)
-        return A, 0.5 * (H + H.conj().T), Gt, Tl, Tri
+            H = H + 1j * (Gt @ A - Ah @ Gt.conj().T)
+        return A, 0.5 * (H + H.conj().T), Gt, Tl, Tri, Ah
 
     def lam_max(self, x: np.ndarray) -> float:
         try:
@@ -230,7 +241,7 @@ class _GStepProblem:
     def smoothed(self, x: np.ndarray, t: float) -> tuple[float, np.ndarray]:
         """Log-sum-exp of the eigenvalues of H at temperature t, and its gradient."""
         try:
-            A, H, Gt, Tl, Tri = self.parts(x)
+            A, H, Gt, Tl, Tri, Ah = self.parts(x)
             lam, V = np.linalg.eigh(H)
         except np.linalg.LinAlgError:
             return np.inf, np.zeros_like(x)
@@ -241,27 +252,28 @@ class _GStepProblem:
         val = lam[-1] + t * np.log(w.sum())
         Vp = V * np.sqrt(p)[None, :]
         W = Vp @ Vp.conj().T  # gradient: Re tr(dH W)
-        return float(val), self._gradient(x, A, Gt, Tl, Tri, W)
+        return float(val), self._gradient(x, A, Ah, Gt, Tl, Tri, W)
 
-    def _gradient(self, x, A, Gt, Tl, Tri, W) -> np.ndarray:
+    def _gradient(self, x, A, Ah, Gt, Tl, Tri, W) -> np.ndarray:
         nth, nad = self.nth, self.nad
         grad = np.empty_like(x)
+        Gth = None if Gt is None else Gt.conj().T
 
         def dH_of(dA: np.ndarray) -> np.ndarray:
-            dH = dA.conj().T @ A + A.conj().T @ dA
+            dAh = dA.conj().T
+            dH = dAh @ A + Ah @ dA
             if Gt is not None:
-                dH = dH + 1j * (Gt @ dA - dA.conj().T @ Gt.conj().T)
+                dH = dH + 1j * (Gt @ dA - dAh @ Gth)
             return dH
 
         Tli = np.linalg.inv(Tl) if nad else None
         for i in range(nth):  # dT T⁻¹ = P_i (left), Q_i (right)
             dA = self.Pm[i][:, None] * A - A * self.Qm[i][None, :]
-            grad[i] = float(np.real(np.trace(dH_of(dA) @ W)))
+            grad[i] = (dH_of(dA) @ W).trace().real
         for j in range(nad):  # dA = (dT_l T_l⁻¹) A − A (dT_r T_r⁻¹)
             dA = self.Ad_l[j] @ Tli @ A - A @ (self.Ad_r[j] @ Tri)
-            grad[nth + j] = float(np.real(np.trace(dH_of(dA) @ W)))
+            grad[nth + j] = (dH_of(dA) @ W).trace().real
         for j in range(self.nb):
-            E = self.Bst[j]
-            dH = 1j * (E @ A - A.conj().T @ E.conj().T)
-            grad[nth + nad + j] = float(np.real(np.trace(dH @ W)))
+            dH = 1j * (self.Bst[j] @ A - Ah @ self.BstH[j])
+            grad[nth + nad + j] = (dH @ W).trace().real
         return grad
