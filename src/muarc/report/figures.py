@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from muarc.report import rendering
+
 __all__ = [
     "plot_bode",
     "plot_dk_history",
@@ -30,21 +32,6 @@ def _plt():
     return plt
 
 
-def _thin_log_minor_ticks(fig) -> None:
-    """Minor ticks of every log axis at 2 and 5 times each decade.
-
-    The default set (2…9 in every decade) makes the layout engine measure eight tick
-    objects per decade and axis, about half of a frequency-response figure's drawing
-    time, for grid lines that add little to reading it.
-    """
-    from matplotlib.ticker import LogLocator
-
-    for ax in fig.axes:
-        for axis, scale in ((ax.xaxis, ax.get_xscale()), (ax.yaxis, ax.get_yscale())):
-            if scale == "log":
-                axis.set_minor_locator(LogLocator(base=10.0, subs=(2.0, 5.0)))
-
-
 #: resolution of every report figure (dots per inch)
 DPI = 110
 
@@ -52,40 +39,29 @@ DPI = 110
 #: a little larger; the pixels are the same
 PNG_COMPRESS_LEVEL = 3
 
-#: the mathtext parser of the first renderer of each type, kept for every later one
-_MATHTEXT_PARSERS: dict[type, object] = {}
-
-
-def _share_mathtext_parser(renderer) -> None:
-    """Give ``renderer`` the mathtext parser of the first renderer of its type.
-
-    Each Agg renderer makes a parser of its own, whose parse cache therefore starts
-    empty for every figure: every log axis' labels (``10^k``) are parsed again, the
-    largest single cost of measuring their text.  The cache is keyed by the string,
-    the resolution and the font, so a shared one returns the same glyphs.
-    """
-    parser = getattr(renderer, "mathtext_parser", None)
-    if parser is not None:
-        renderer.mathtext_parser = _MATHTEXT_PARSERS.setdefault(type(renderer), parser)
-
 
 def _save(fig, path: Path) -> Path:
     from matplotlib.layout_engine import PlaceHolderLayoutEngine
 
     path = Path(path)
-    _thin_log_minor_ticks(fig)
+    rendering.thin_log_minor_ticks(fig)
     fig.set_dpi(DPI)  # the layout is computed at the resolution savefig draws with
     # the renderer of this size and resolution serves the layout and savefig's draw
-    _share_mathtext_parser(fig.canvas.get_renderer())
-    engine = fig.get_layout_engine()
-    if engine is not None and not isinstance(engine, PlaceHolderLayoutEngine):
-        # the layout, then a plain save: with an engine set, savefig draws the whole
-        # figure once more only to run it (same pixels)
-        engine.execute(fig)
-        fig.set_layout_engine(None)
-    png = path.suffix.lower() == ".png"
-    kwargs = {"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} if png else {}
-    fig.savefig(path, dpi=DPI, **kwargs)
+    rendering.share_mathtext_parser(fig.canvas.get_renderer())
+    memos = rendering.tick_memos(fig)
+    try:
+        engine = fig.get_layout_engine()
+        if engine is not None and not isinstance(engine, PlaceHolderLayoutEngine):
+            # the layout, then a plain save: with an engine set, savefig draws the whole
+            # figure once more only to run it (same pixels)
+            engine.execute(fig)
+            fig.set_layout_engine(None)
+        png = path.suffix.lower() == ".png"
+        kwargs = {"pil_kwargs": {"compress_level": PNG_COMPRESS_LEVEL}} if png else {}
+        fig.savefig(path, dpi=DPI, **kwargs)
+    finally:
+        for memo in memos:
+            memo.remove()
     _plt().close(fig)
     return path
 
@@ -93,25 +69,6 @@ def _save(fig, path: Path) -> Path:
 def _subplots(*args, **kwargs):
     # constrained layout is computed once, by _save (tight_layout renders twice)
     return _plt().subplots(*args, layout="constrained", **kwargs)
-
-
-def _envelope(t: np.ndarray, y: np.ndarray, max_points: int = 8000) -> tuple[np.ndarray, ...]:
-    """Min/max decimation for plotting: keeps every peak of a long signal visible."""
-    t, y = np.asarray(t), np.asarray(y)
-    n = len(y)
-    k = int(np.ceil(2 * n / max_points))
-    if k <= 1:
-        return t, y
-    m = n // k
-    yb = y[: m * k].reshape(m, k)
-    tb = t[: m * k].reshape(m, k)
-    lo, hi = yb.argmin(axis=1), yb.argmax(axis=1)
-    first = np.minimum(lo, hi)
-    second = np.maximum(lo, hi)
-    rows = np.arange(m)
-    idx_t = np.stack([tb[rows, first], tb[rows, second]], axis=1).ravel()
-    idx_y = np.stack([yb[rows, first], yb[rows, second]], axis=1).ravel()
-    return idx_t, idx_y
 
 
 def _db(x: np.ndarray) -> np.ndarray:

@@ -273,7 +273,7 @@ def plot_own_stage_summary(
     ...                        {"C": 1e-6 * np.sin(t)}).name
     'own.png'
     """
-    from muarc.report.figures import _envelope
+    from muarc.report.timefigures import _envelope
 
     fig, (ax_f, ax_e) = _subplots(1, 2, figsize=(11, 4.2))
     ax_f.semilogx(omega, _db(H), ".", ms=1.5, color="0.55", label="measured FRF")

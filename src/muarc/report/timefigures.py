@@ -7,9 +7,28 @@ from pathlib import Path
 
 import numpy as np
 
-from muarc.report.figures import _envelope, _grid, _save, _subplots
+from muarc.report.figures import _grid, _save, _subplots
 
 __all__ = ["THETA_UNITS", "plot_signals", "plot_theta", "plot_tracking"]
+
+
+def _envelope(t: np.ndarray, y: np.ndarray, max_points: int = 8000) -> tuple[np.ndarray, ...]:
+    """Min/max decimation for plotting: keeps every peak of a long signal visible."""
+    t, y = np.asarray(t), np.asarray(y)
+    n = len(y)
+    k = int(np.ceil(2 * n / max_points))
+    if k <= 1:
+        return t, y
+    m = n // k
+    yb = y[: m * k].reshape(m, k)
+    tb = t[: m * k].reshape(m, k)
+    lo, hi = yb.argmin(axis=1), yb.argmax(axis=1)
+    first = np.minimum(lo, hi)
+    second = np.maximum(lo, hi)
+    rows = np.arange(m)
+    idx_t = np.stack([tb[rows, first], tb[rows, second]], axis=1).ravel()
+    idx_y = np.stack([yb[rows, first], yb[rows, second]], axis=1).ravel()
+    return idx_t, idx_y
 
 
 def plot_tracking(
