@@ -308,11 +308,12 @@ class _Layout:
         m, bm, km, modes, p, tau = self.unpack(th)
         # the s-term of the rigid line's numerator cancels the modes' q_i: relative degree 2
         S = np.sum(modes[..., 3] / np.exp(modes[..., 0]), axis=-1) if self.st.n_modes else 0.0
-        g = (1.0 - S * s) / (s * s + bm * s + km)
+        s2 = s * s  # shared by every denominator
+        g = (1.0 - S * s) / (s2 + bm * s + km)
         for j in range(self.st.n_modes):
             lw, lz, rho, sig = (modes[..., j, k] for k in range(4))
             w, z = np.exp(lw), np.exp(lz)
-            g = g + (rho + sig * s / w) / (s * s + 2.0 * z * w * s + w * w)
+            g = g + (rho + sig * s / w) / (s2 + 2.0 * z * w * s + w * w)
         g = g / m
         if self.st.lag:
             g = g * p / (s + p)
@@ -335,13 +336,19 @@ class _Layout:
             i = 3
         for lw, lz, rho, sig in modes:
             w, z = np.exp(lw), np.exp(lz)
-            iD = 1.0 / (s2 + 2.0 * z * w * s + w * w)
+            # each product formed once; the same operations in the same order as the
+            # model's D_i = s^2 + 2 zeta_i w_i s + w_i^2 and N_i = rho_i + sig_i s / w_i
+            zws = 2.0 * z * w * s
+            iD = 1.0 / (s2 + zws + w * w)
             sw = s / w
-            N = rho + sig * sw
-            B = B + N * iD
-            NiD2 = N * iD * iD
-            Jt[i] = sig * sw * (iR - iD) - NiD2 * (2.0 * z * w * s + 2.0 * w * w)
-            Jt[i + 1] = -2.0 * z * w * s * NiD2
+            sig_sw = sig * sw
+            N = rho + sig_sw
+            NiD = N * iD
+            B = B + NiD
+            NiD2 = NiD * iD
+            Jt[i] = sig_sw * (iR - iD) - NiD2 * (zws + 2.0 * w * w)
+            # -(2 z w s) is exactly (-2 z w) s: IEEE rounding is symmetric in sign
+            Jt[i + 1] = -zws * NiD2
             Jt[i + 2] = iD
             Jt[i + 3] = sw * (iD - iR)
             i += 4
@@ -378,9 +385,10 @@ def _linear_starts(lay, w, H, dens, rigid, mode_poles, lag_p, taus):
     of ``taus``; thetas (one row per delay) and costs."""
     s = 1j * w
     bm, km = rigid
-    cols = [1.0 / (s * s + bm * s + km)]
+    s2 = s * s
+    cols = [1.0 / (s2 + bm * s + km)]
     for wn, z in mode_poles:
-        d = s * s + 2.0 * z * wn * s + wn * wn
+        d = s2 + 2.0 * z * wn * s + wn * wn
         cols += [1.0 / d, s / (wn * d)]
     f = np.exp(-s * taus[:, None]) * (lag_p / (s + lag_p) if np.isfinite(lag_p) else 1.0)
     A = f[:, :, None] * (np.array(cols).T * (dens / H)[:, None])
