@@ -239,6 +239,50 @@ class _BoundIsZero(Exception):
         self.z = z
 
 
+class _TrialPencils:
+    """The pencil of each problem's last line-search trial, by the point's bits.
+
+    The batched BFGS evaluates the gradient at the accepted trial point, whose
+    pencil the trial assembled already; the same point (bit for bit) has the same
+    pencil, so it is reused instead of assembled again.
+    """
+
+    def __init__(self, n: int):
+        self.n = n
+        self.z: np.ndarray | None = None
+        self.parts: list | None = None
+        self.valid = np.zeros(n, bool)
+
+    def put(self, idx: np.ndarray, zz: np.ndarray, pen: tuple) -> None:
+        if self.parts is None:
+            self.z = np.empty((self.n, zz.shape[1]), np.int64)
+            self.parts = [
+                None if a is None else np.empty((self.n, *a.shape[1:]), a.dtype) for a in pen
+            ]
+        self.z[idx] = np.ascontiguousarray(zz).view(np.int64)
+        self.valid[idx] = True
+        for a, b in zip(self.parts, pen, strict=True):
+            if a is not None:
+                a[idx] = b
+
+    def get(self, par: DGParam, A0: np.ndarray, idx: np.ndarray, zz: np.ndarray, xx: np.ndarray):
+        """The pencil of the points zz of problems idx: stored where the bits match."""
+        if self.parts is None:
+            return par.pencil(A0[idx], xx)
+        bits = np.ascontiguousarray(zz).view(np.int64)
+        hit = self.valid[idx] & np.all(self.z[idx] == bits, axis=1)
+        if not hit.any():
+            return par.pencil(A0[idx], xx)
+        out = [None if a is None else a[idx] for a in self.parts]
+        miss = ~hit
+        if miss.any():
+            fresh = par.pencil(A0[idx[miss]], xx[miss])
+            for a, b in zip(out, fresh, strict=True):
+                if a is not None:
+                    a[miss] = b
+        return tuple(out)
+
+
 def _descend(par: DGParam, A0, x, lam, max_iter: int, taus, target=None) -> np.ndarray:
     """Smoothed λ_max minimised at temperatures decreasing (best point kept).
 
@@ -252,41 +296,21 @@ def _descend(par: DGParam, A0, x, lam, max_iter: int, taus, target=None) -> np.n
             break
         t = tau * np.abs(lam)
         if len(z) == 1:
-
-            def f1(zz, t=t):
-                xx, dx = par.from_free(zz[None])
-                phi, _, g = par.value(A0, xx, t)
-                if not np.isfinite(phi[0]):
-                    return np.inf, np.zeros_like(zz)
-                if phi[0] < 0.0:
-                    # the smoothing is an upper bound of λ_max, so λ_max < 0 here and the
-                    # bound β = sqrt(max(0, λ_max)) is 0 already; past this point the
-                    # pencil is unbounded below (G → ∞ when μ = 0) and a line search
-                    # would extrapolate G towards overflow
-                    raise _BoundIsZero(zz.copy())
-                return float(phi[0]), (g * dx)[0]
-
-            try:
-                res = minimize(
-                    f1,
-                    z[0],
-                    jac=True,
-                    method="BFGS",
-                    options={"maxiter": max_iter, "gtol": 1e-10 * float(lam[0])},
-                )
-                zn = res.x[None]
-            except _BoundIsZero as stop:
-                res, zn = None, stop.z[None]
-            ln = par.value(A0, par.from_free(zn)[0], None) if np.all(np.isfinite(zn)) else lam
-            if ln[0] <= lam[0]:
-                z, lam = zn, ln
-            if res is None or res.nit == 0 or lam[0] <= 0.0:  # at the smoothed optimum already
+            z, lam, stop = _descend_one(par, A0, z, lam, max_iter, t)
+            if stop:
                 break
             continue
 
-        def fun(idx, zz, need_grad, t=t):
+        trials = _TrialPencils(len(z))
+
+        def fun(idx, zz, need_grad, t=t, trials=trials):
             xx, dx = par.from_free(zz)
-            phi, top, g = par.value(A0[idx], xx, t[idx], need_grad)
+            if need_grad:
+                pen = trials.get(par, A0, idx, zz, xx)
+            else:
+                pen = par.pencil(A0[idx], xx)
+                trials.put(idx, zz, pen)
+            phi, top, g = par.value(A0[idx], xx, t[idx], need_grad, pen)
             bad = ~np.isfinite(phi)
             phi, top = np.where(bad, np.inf, phi), np.where(bad, np.inf, top)
             return phi, top, None if g is None else np.nan_to_num(g * dx)
@@ -304,6 +328,55 @@ def _descend(par: DGParam, A0, x, lam, max_iter: int, taus, target=None) -> np.n
         if np.all(lam <= 0.0):
             break
     return par.from_free(z)[0]
+
+
+def _descend_one(par: DGParam, A0, z, lam, max_iter: int, t):
+    """One temperature of the one-problem descent: scipy's BFGS on the smoothing at ``t``.
+
+    Returns the better of the start and the end point, (z, λ_max), and whether the
+    descent is over (no step taken, or the bound is 0).  The objective is a pure
+    function of the point, so its values are memoised: scipy's line searches
+    revisit points already evaluated (a failed Wolfe search and its fallback), and
+    those get the values computed there before.
+    """
+    memo: dict[bytes, tuple[float, np.ndarray]] = {}
+
+    def f1(zz):
+        key = zz.tobytes()
+        hit = memo.get(key)
+        if hit is not None:
+            return hit[0], hit[1].copy()
+        xx, dx = par.from_free(zz[None])
+        phi, _, g = par.value(A0, xx, t)
+        if not np.isfinite(phi[0]):
+            out = np.inf, np.zeros_like(zz)
+        elif phi[0] < 0.0:
+            # the smoothing is an upper bound of λ_max, so λ_max < 0 here and the
+            # bound β = sqrt(max(0, λ_max)) is 0 already; past this point the
+            # pencil is unbounded below (G → ∞ when μ = 0) and a line search
+            # would extrapolate G towards overflow
+            raise _BoundIsZero(zz.copy())
+        else:
+            out = float(phi[0]), (g * dx)[0]
+        memo[key] = out[0], out[1].copy()
+        return out
+
+    try:
+        res = minimize(
+            f1,
+            z[0],
+            jac=True,
+            method="BFGS",
+            options={"maxiter": max_iter, "gtol": 1e-10 * float(lam[0])},
+        )
+        zn = res.x[None]
+    except _BoundIsZero as stop:
+        res, zn = None, stop.z[None]
+    ln = par.value(A0, par.from_free(zn)[0], None) if np.all(np.isfinite(zn)) else lam
+    if ln[0] <= lam[0]:
+        z, lam = zn, ln
+    # no step: at the smoothed optimum already
+    return z, lam, res is None or res.nit == 0 or lam[0] <= 0.0
 
 
 def dg_upper_bound(

@@ -110,6 +110,11 @@ class DGParam:
         self.capped = np.isfinite(self.bnd)
         self._cap_idx = np.flatnonzero(self.capped)
         self._cap_b = self.bnd[self._cap_idx]
+        # a contiguous run of bounded coordinates (no repeated blocks) is indexed by a
+        # slice: the same entries, without the gather and scatter of fancy indexing
+        ci = self._cap_idx
+        if ci.size and np.array_equal(ci, np.arange(ci[0], ci[0] + ci.size)):
+            self._cap_idx = slice(int(ci[0]), int(ci[0]) + ci.size)
         self._placements()
 
     def _placements(self) -> None:
@@ -161,11 +166,11 @@ class DGParam:
             x[:, self.g_re], x[:, self.g_im] = z.real, z.imag
         return x
 
-    def value(self, A0: np.ndarray, x: np.ndarray, t: np.ndarray | None, need_grad: bool = True):
-        """λ_max per problem (t None), or (log-sum-exp at temperatures t, λ_max, gradient).
+    def pencil(self, A0: np.ndarray, x: np.ndarray) -> tuple:
+        """The whitened pencil H = L_r⁻¹ (Aᴴ X_l A + j(G A − Aᴴ Gᴴ)) L_r⁻ᴴ of a stack x.
 
-        ``need_grad`` False (a line-search trial): the gradient is None and only the
-        eigenvalues of the pencil are computed.
+        Returns (H, L_l, L_r, R) with R = L_r⁻¹ (L_l, L_r None and R the diagonal of
+        L_r⁻¹ when the scalings are diagonal), what :meth:`value` needs of the point.
         """
         if self.diagonal:
             Ll = Lr = None
@@ -182,7 +187,23 @@ class DGParam:
         else:
             Ri = np.linalg.inv(Lr)
             H = Ri @ Aq @ ct(Ri)
-        H = 0.5 * (H + ct(H))
+        return 0.5 * (H + ct(H)), Ll, Lr, Ri
+
+    def value(
+        self,
+        A0: np.ndarray,
+        x: np.ndarray,
+        t: np.ndarray | None,
+        need_grad: bool = True,
+        pencil: tuple | None = None,
+    ):
+        """λ_max per problem (t None), or (log-sum-exp at temperatures t, λ_max, gradient).
+
+        ``need_grad`` False (a line-search trial): the gradient is None and only the
+        eigenvalues of the pencil are computed.  ``pencil``: :meth:`pencil` of
+        (A0, x) if the caller has it already.
+        """
+        H, Ll, Lr, Ri = self.pencil(A0, x) if pencil is None else pencil
         if t is None or not need_grad:
             lam = np.linalg.eigvalsh(H)
             if t is None:
@@ -222,11 +243,14 @@ class DGParam:
         """
         # the X_r-normalised eigenvectors
         RV = Ri[:, :, None] * V if self.diagonal else ct(Ri) @ V
-        Wh = (RV * p[:, None, :]) @ ct(RV)
-        Wl = (RV * (p * lam)[:, None, :]) @ ct(RV)
+        RVh = ct(RV)
+        Wh = (RV * p[:, None, :]) @ RVh
         N = x.shape[0]
         g = np.zeros((N, self.size))
-        Q = A0 @ Wh @ ct(A0)  # ∂/∂X_l; ∂/∂X_r is −Wl
+        AW = A0 @ Wh  # shared by ∂/∂X_l and ∂/∂G
+        if self.nl or self.d_p.size:
+            Q = AW @ ct(A0)  # ∂/∂X_l = A0 Wh A0ᴴ; ∂/∂X_r is −Wl
+            Wl = (RV * (p * lam)[:, None, :]) @ RVh
         if self.nl:
             dq = np.real(np.diagonal(Q, axis1=1, axis2=2))
             dw = np.real(np.diagonal(Wl, axis1=1, axis2=2))
@@ -239,7 +263,7 @@ class DGParam:
                 y = Yl[:, self.o_l] + Yr[:, self.o_r]
                 g[:, self.o_re], g[:, self.o_im] = y.real, -y.imag
         if self.has_g:  # d = Re Σ dG_ab C_ab
-            C = (2j * (A0 @ Wh)).transpose(0, 2, 1).reshape(N, -1)
+            C = (2j * AW).transpose(0, 2, 1).reshape(N, -1)
             g[:, self.g_dp] = np.real(C[:, self.g_d])
             if self.g_re.size:
                 lo, up = C[:, self.g_lo], C[:, self.g_up]
