@@ -5,7 +5,7 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from muarc.controllers import (
@@ -296,6 +296,7 @@ def test_section_errors(call, error, match):
 @pytest.mark.skipif(np.finfo(np.longdouble).eps >= np.finfo(float).eps,
                     reason="long double is double here: no more accurate recursion")  # fmt: skip
 @settings(max_examples=12, deadline=None)  # ~0.3 s each (long-double loops in numpy)
+@example(n_cz=2, n_rz=2, n_cp=1, n_rp=4, seed=2165)  # 120x the first two scales
 @given(
     n_cz=st.integers(0, 2),
     n_rz=st.integers(0, 3),
@@ -318,19 +319,27 @@ def test_sections_of_any_discrete_layout(n_cz, n_rz, n_cp, n_rp, seed):
     ld = long_double_output(K, w)
     secs = delta_sections(K.to_statespace())
     # the sections' coefficients run in long double: what is left is how well they
-    # represent the controller.  Its rounding scale: that of the controller's own
+    # represent the controller.  Its rounding scale has three parts: the controller's own
     # recursion (the float64 state space against the long-double one, the same
-    # operations), plus that of the coefficients themselves (each moved by one rounding,
-    # eps relative, with random signs), plus a few eps.  A refined root still carries a few
-    # ulps, and one random-sign bump is a typical direction, not the worst: hypothesis found
-    # a layout at 17x (n_cz=0, n_rz=3, n_cp=2, n_rp=3, seed=18575), so the factor is 64
-    # (4 ulps x 16); the old polynomial sections were off by 1e-7 ... 1e13 relative
+    # operations); the coefficients themselves (each moved by one rounding, eps relative,
+    # random signs); and the matrices the sections are computed from (A, B, C each moved by
+    # one rounding: any method working from them, e.g. their eigenvalues, starts from
+    # that, and clustered roots near z = 1 magnify it: hypothesis found a layout whose
+    # sections are 120x the first two parts but 0.7x this one).  One random-sign bump is a
+    # typical direction, not the worst: a factor 16 (at most 0.7x seen on 40 random layouts)
+    # and a few eps; the old polynomial sections were off by 1e-7 ... 1e13 relative
     u_sec = _sections_long_double(secs.coef, w)
     e_coef = rel(u_sec, ld)
     e_ref = rel(reference_output(K, w), ld)
-    bump = 1 + np.finfo(float).eps * rng.choice([-1.0, 1.0], secs.coef.shape)
-    e_round = rel(_sections_long_double(secs.coef * bump, w), u_sec)
-    assert e_coef <= 64 * (e_ref + e_round) + 64 * np.finfo(float).eps, (e_coef, e_ref, e_round)
+    eps = np.finfo(float).eps
+
+    def bump(m):
+        return m * (1 + eps * rng.choice([-1.0, 1.0], np.shape(m)))
+
+    e_round = rel(_sections_long_double(bump(secs.coef), w), u_sec)
+    e_mat = rel(long_double_output(DiscreteLTI(bump(K.A), bump(K.B), bump(K.C), K.D, K.Ts), w), ld)
+    scale = e_ref + e_round + e_mat
+    assert e_coef <= 16 * scale + 64 * eps, (e_coef, e_ref, e_round, e_mat)
     # in double, the cascade adds its own rounding (its noise gain differs from the state
     # space's: up to 3e-11 seen); the export tolerance bounds it
     assert rel(twin_output(K, "sos", w), ld) <= DOUBLE_TOL
