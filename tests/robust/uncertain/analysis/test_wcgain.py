@@ -94,7 +94,7 @@ def test_matlab_two_mass_no_crash_when_no_certificate_is_feasible():
 def test_peak_first_solved_below_the_worst_case_is_solved_to_its_fixed_point():
     # on a 20-point grid the peak frequency's tier-1 solve starts at 1.5× the nominal
     # gain, below the worst case: its one certificate gives 2.027 (8 % above the true
-    # 1.88087), which was reported as the bound; it is now iterated from above
+    # 1.88087), so the peak must be iterated from above to its fixed point
     c = ureal("c", 0.5, percentage=40)
     k = ureal("k", 3.0, percentage=30)
     G = uss([[0, 1], [-k, -c]], [[0], [1]], [[1, 0]], [[0]]) * ct.tf([2.0], [1.0, 2.0])
