@@ -67,8 +67,10 @@ class RobgainResult:
     lower, upper : float
         lower ≤ margin ≤ upper: the gain stays below ``level`` for all uncertainty
         of normalised size < lower, and a perturbation of size ``upper`` drives it to
-        ``level``.  ``inf`` when no bound was found, 0 when the nominal gain already
-        reaches ``level`` (or the nominal system is unstable).
+        ``level``.  ``inf`` when no bound was found; 0 when the nominal gain already
+        reaches ``level`` (or the nominal system is unstable, see ``nominal_gain``), and
+        also when no level was certified (every robstab lower bound in ``history`` < 1:
+        the search stayed inside robstab's gap between its bounds).
     critical_frequency : float
         rad/s: where the gain of the worst perturbation reaches ``level`` (the pole
         crossing of the augmented loop); nan if none was found.
