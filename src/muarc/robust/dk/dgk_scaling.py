@@ -37,6 +37,7 @@ import numpy as np
 from muarc.robust.blocks import BlockStructure
 from muarc.robust.dk.dfit import MagnitudeFit, fit_magnitude
 from muarc.robust.mu.dg import complex_relaxation
+from muarc.robust.mu.dg_coords import sigma_max_stack
 from muarc.robust.mu.dg_gstep import g_step_bound
 from muarc.robust.mu.safe import safe_upper
 
@@ -399,7 +400,7 @@ def _polish_odd(omega, M, bs, d_fits, beta, odd) -> list:
                 si = bs.in_slices[i].start + r
                 X[:, so, si] -= 1j * h
                 X[:, :, si] /= np.sqrt(1.0 + h * h)[:, None]
-        return _sigma_max(X)
+        return sigma_max_stack(X)
 
     x0 = np.concatenate([np.concatenate([np.log(odd[i].poles), odd[i].coef]) for i in idx])
     v0 = lhs_all(x0)
@@ -428,12 +429,6 @@ def _polish_odd(omega, M, bs, d_fits, beta, odd) -> list:
     return out
 
 
-def _sigma_max(X: np.ndarray) -> np.ndarray:
-    """σ̄ of each matrix of ``X`` (…, n, m): what ``np.linalg.norm(X, 2, axis=(-2, -1))``
-    computes, without its argument handling (these are the optimisers' objectives)."""
-    return np.linalg.svd(X, compute_uv=False).max(axis=-1, initial=0.0)
-
-
 def _lhs(A: np.ndarray, bs: BlockStructure, real: list[int], hv: np.ndarray) -> float:
     """σ̄((A − jH) W⁻¹) at one frequency for block-scalar h on the real blocks."""
     X = A.astype(complex)
@@ -441,7 +436,7 @@ def _lhs(A: np.ndarray, bs: BlockStructure, real: list[int], hv: np.ndarray) -> 
         so, si = bs.out_slices[i], bs.in_slices[i]
         X[so, si] -= 1j * h * np.eye(bs.blocks[i].rows)
         X[:, si] /= np.sqrt(1.0 + h * h)
-    return float(_sigma_max(X))
+    return float(sigma_max_stack(X))
 
 
 def _reoptimise_h(omega, M, bs, d_fits, beta, h0, h_max) -> np.ndarray:

@@ -12,7 +12,7 @@ import numpy as np
 
 from muarc.robust.blocks import BlockStructure
 
-__all__ = ["DGParam", "ct"]
+__all__ = ["DGParam", "ct", "sigma_max_stack"]
 
 
 class DGParam:
@@ -298,3 +298,27 @@ def ct(a: np.ndarray) -> np.ndarray:
     [[-1.0, -0.0], [-0.0, -0.0]]
     """
     return a.conj().swapaxes(-1, -2)
+
+
+def sigma_max_stack(a: np.ndarray) -> np.ndarray:
+    """Largest singular value of each matrix of a stack ``a`` (..., n, m), n, m ≥ 1.
+
+    Parameters
+    ----------
+    a : ndarray
+        Matrices in the last two axes.
+
+    Returns
+    -------
+    ndarray
+        Shape ``a.shape[:-2]`` (a 0-d array for one matrix).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from muarc.robust.mu.dg_coords import sigma_max_stack
+    >>> sigma_max_stack(np.array([[[3.0, 0.0], [0.0, 1.0]], [[0.0, 2.0], [0.0, 0.0]]])).tolist()
+    [3.0, 2.0]
+    """
+    # LAPACK returns the singular values in descending order: the first is the largest
+    return np.linalg.svd(a, compute_uv=False)[..., 0]

@@ -30,6 +30,7 @@ import numpy as np
 
 from muarc.robust.blocks import BlockStructure
 from muarc.robust.mu.batched_bfgs import BfgsState, batched_bfgs
+from muarc.robust.mu.dg_coords import sigma_max_stack as _sigma_max
 
 __all__ = ["ComplexUpperResult", "complex_upper_bound", "osborne_log_scales", "unit_scale"]
 
@@ -50,10 +51,6 @@ class ComplexUpperResult:
     # (nw, m) D_r⁻¹ v of the top right singular vector v of D_l M D_r⁻¹ (a start of the
     # power iteration), NaN rows where not kept; None when the solver keeps none
     input_vector: np.ndarray | None = None
-
-
-def _sigma_max(a: np.ndarray) -> np.ndarray:
-    return np.linalg.svd(a, compute_uv=False)[..., 0]
 
 
 def osborne_log_scales(M: np.ndarray, bs: BlockStructure, sweeps: int = 8) -> np.ndarray:
