@@ -107,6 +107,8 @@ def test_peak_first_solved_below_the_worst_case_is_solved_to_its_fixed_point():
 def test_status_says_when_the_bracket_is_loose():
     from muarc.robust.uncertain.analysis.wcgain import _status
 
-    assert _status(1.88, 1.8801, 2.0, False) == "worst-case gain bounds"
-    assert "loose: the upper bound is 0.0844 relative above" in _status(1.88, 2.0387, 2.0, False)
-    assert "loose" in _status(0.0, 1.0, 2.0, False)
+    assert _status(1.88, 1.8801, 2.0, False, 0.01) == "worst-case gain bounds"
+    assert "loose: the upper bound is 0.0844 relative above" in _status(
+        1.88, 2.0387, 2.0, False, 0.01
+    )
+    assert "loose" in _status(0.0, 1.0, 2.0, False, 0.01)

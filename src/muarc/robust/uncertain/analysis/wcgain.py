@@ -468,9 +468,7 @@ def _mu_lower_samples(model, pb, mfun, sw, nw: int, nz: int, rng, worst: _Worst)
             worst.offer(model.scaled(vals, 1.0 / max(size, 1.0)) if size > 1 else vals)
 
 
-def _status(
-    lower: float, upper: float, rs_lower: float, given_omega: bool, rtol: float = 0.01
-) -> str:
+def _status(lower: float, upper: float, rs_lower: float, given_omega: bool, rtol: float) -> str:
     status = "worst-case gain bounds"
     if rs_lower < 1.0:
         status = "robust stability for the ranges not certified: upper bound infinite"
